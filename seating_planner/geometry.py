@@ -337,6 +337,27 @@ def _power_coefficients(bern: np.ndarray) -> np.ndarray:
     return out
 
 
+def _roots_linear(bern: np.ndarray) -> np.ndarray:
+    r"""
+    Return the root in ``[0, 1]`` of linear Bernstein polynomials (polygon edges).
+
+    The same rules as the general case of :func:`_roots_unit_interval`
+    (a slope below 1e-7 of the coefficient scale counts as constant: no root;
+    roots within 1e-9 of the interval are clipped into it), in closed form:
+    :math:`\tau = f_0 / (f_0 - f_1)`.
+    """
+    f0, f1 = bern[:, 0], bern[:, 1]
+    slope = f1 - f0
+    scale = np.maximum(np.abs(f0), np.abs(slope))
+    sloped = np.abs(slope) > 1e-7 * scale
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = np.where(sloped, -f0 / np.where(sloped, slope, 1.0), np.nan)
+    eps = 1e-9
+    out = np.full((bern.shape[0], 3), np.nan)
+    out[:, 0] = np.where((t >= -eps) & (t <= 1.0 + eps), np.clip(t, 0.0, 1.0), np.nan)
+    return out
+
+
 def _roots_unit_interval(bern: np.ndarray) -> np.ndarray:
     """
     Return the real roots in ``[0, 1]`` of scalar Bernstein polynomials.
@@ -356,6 +377,8 @@ def _roots_unit_interval(bern: np.ndarray) -> np.ndarray:
 
     """
     m = bern.shape[0]
+    if bern.shape[1] == 2:
+        return _roots_linear(bern)
     coef = _power_coefficients(bern)
     scale = np.max(np.abs(coef), axis=1)
     roots = np.full((m, 3), np.nan, dtype=complex)

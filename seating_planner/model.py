@@ -20,12 +20,16 @@ freedom (paper §3: "for any well-designed fixture W_n^-1 will exist").
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple, TYPE_CHECKING
 
 import numpy as np
 
 from seating_planner.errors import InvalidInputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from seating_planner.geometry import Boundary
 
 #: Relative tolerance within which a normal counts as unit length.  Normals
 #: further from unit length are rejected rather than silently normalised.
@@ -551,9 +555,28 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
     positions = np.array([f.position for f in fixels])
     normals = np.array([f.normal for f in fixels])
     now = fixel_contacts(part.boundary, part.pose, positions, normals)
-    goal = fixel_contacts(part.boundary, np.zeros(3), positions, normals)
+    seated = _seated_points(part.boundary, positions.tobytes(), normals.tobytes())
     contacts = tuple(
         Contact(point=now.r[i], normal=normals[i], gap=float(now.gaps[i]),
-                friction=fixels[i].friction, seated_point=goal.r[i], name=f'fixels[{i}]')
+                friction=fixels[i].friction, seated_point=seated[i], name=f'fixels[{i}]')
         for i in range(len(fixels)))
     return Problem(part, contacts, time_step)
+
+
+@functools.lru_cache(maxsize=64)
+def _seated_points(boundary: 'Boundary', positions: bytes, normals: bytes) -> np.ndarray:
+    """
+    Return the fixels' ray hits with the part at the goal pose, ``(k, 2)``, read-only.
+
+    They depend on the fixture and the boundary only, not on the current pose,
+    so a node replanning every new pose computes them once per fixture
+    (memoised on the values: the boundary hashes its points, the fixel arrays
+    are passed as bytes).
+    """
+    from seating_planner.geometry import fixel_contacts
+
+    pos = np.frombuffer(positions, dtype=float).reshape(-1, 2)
+    nrm = np.frombuffer(normals, dtype=float).reshape(-1, 2)
+    seated = np.array(fixel_contacts(boundary, np.zeros(3), pos, nrm).r)
+    seated.setflags(write=False)
+    return seated

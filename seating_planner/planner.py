@@ -2,7 +2,10 @@
 The whole plan for one scenario: seating set, stable set, least-effort impulse, push region.
 
 :class:`Planner` keeps warm-start state between calls (the OSQP workspace of the
-least-effort problem), so a node that replans on every new pose reuses it.
+least-effort problem, and the last push-region subdivision, which is
+re-certified in one batch at the next pose before the level-by-level search
+runs: see :func:`seating_planner.push_region.compute_push_region`), so a node
+that replans on every new pose reuses it.  Warm and cold plans are equal.
 Logging is injected: pass any object with ``debug``/``info``/``warning``
 methods (a :mod:`logging` logger, or an rclpy logger); the library never
 imports rclpy.
@@ -95,6 +98,7 @@ class Planner:
         """Create a planner with an empty warm-start cache."""
         self._logger = logger
         self._min_effort = MinEffortSolver()
+        self._last_region: Optional[PushRegionResult] = None
 
     def plan(self, scenario: Scenario) -> PlanResult:
         """
@@ -139,7 +143,9 @@ class Planner:
                 else seating.seating_set
             friction = scenario.pusher.friction
             region = compute_push_region(part.boundary, part.pose, target, friction,
-                                         config.resolution, deadline=deadline)
+                                         config.resolution, deadline=deadline,
+                                         warm_start=self._last_region)
+            self._last_region = region
             reached = region.budget_reached
             t_region = time.perf_counter()
             points = rank_push_points(part.boundary, part.pose, target, region, friction,

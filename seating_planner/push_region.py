@@ -70,7 +70,7 @@ to improve on (after Balkcom and Trinkle): the point test at boundary points
 spaced evenly in arc length.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 import time
 from typing import Optional, Tuple
@@ -85,7 +85,7 @@ from seating_planner.polyhedra import cone_facets, ImpulseSet
 from seating_planner.wrench_bounds import piece_wrench_cones, point_wrenches
 
 __all__ = ['ArcLengthTable', 'compute_push_region', 'contact_frames', 'point_passes',
-           'PushRegionResult', 'RegionPiece', 'sample_push_region', 'SampledRegion',
+           'PushRegionResult', 'RegionPiece', 'RegionTree', 'sample_push_region', 'SampledRegion',
            'separated_from_cone', 'STATUSES', 'target_cone', 'TargetCone']
 
 #: Piece statuses, in the order of the integer codes used internally.
@@ -161,6 +161,12 @@ class PushRegionResult:
         Total arc length per status [m].
     budget_reached : bool
         The deadline stopped the subdivision while pieces were still undecided.
+    warm_started : bool
+        The result is the ``warm_start`` result's partition, re-certified at
+        this pose and target (see :func:`compute_push_region`).
+    tree : RegionTree or None
+        Every piece the subdivision visited, for a later warm start (None when
+        the subdivision was cut short by the deadline or ``max_pieces``).
 
     """
 
@@ -172,6 +178,8 @@ class PushRegionResult:
     out_length: float
     partial_length: float
     budget_reached: bool = False
+    warm_started: bool = False
+    tree: Optional['RegionTree'] = field(default=None, repr=False, compare=False)
 
     def arrays(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """
@@ -648,10 +656,62 @@ class _PieceLength:
         return speed @ self.weights
 
 
+@dataclass(frozen=True)
+class RegionTree:
+    """
+    Every piece one subdivision visited, in the part frame (pose-independent).
+
+    Attributes
+    ----------
+    key : tuple
+        ``(boundary, pusher_friction, resolution, max_pieces)`` it was built for.
+    ctrl : numpy.ndarray
+        ``(k, d + 1, 2)`` Bezier control points of the visited pieces, part
+        frame, relative to the centre of mass.
+    length : numpy.ndarray
+        ``(k,)`` arc lengths [m].
+    status : numpy.ndarray
+        ``(k,)`` int: the final status code of each leaf (in / out / partial)
+        and the undecided code for the pieces that were split.
+
+    """
+
+    key: tuple
+    ctrl: np.ndarray
+    length: np.ndarray
+    status: np.ndarray
+
+
+def _rotate(ctrl: np.ndarray, cos: float, sin: float) -> np.ndarray:
+    """
+    Rotate ``(k, d + 1, 2)`` points by an angle, element by element.
+
+    Elementwise products (not a matrix product) so that a piece's rotated
+    control points do not depend on the batch it is computed in: a warm start
+    reproduces the cold subdivision bit for bit.
+    """
+    x, y = ctrl[..., 0], ctrl[..., 1]
+    out = np.empty_like(ctrl)
+    out[..., 0] = cos * x - sin * y
+    out[..., 1] = sin * x + cos * y
+    return out
+
+
+def _final_status(ctrl: np.ndarray, length: np.ndarray, pusher_friction: float,
+                  target: ImpulseSet, cone: TargetCone, res: float) -> np.ndarray:
+    """Classify pieces (fixture-frame ``ctrl``): in / out / partial (short) / undecided."""
+    cones = piece_wrench_cones(ctrl, pusher_friction)
+    status = _classify(cones.rays, cones.valid, target, cone)
+    status[(status == _UNDECIDED) & (length < res)] = _PARTIAL
+    return status
+
+
 def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet,
                         pusher_friction: float, resolution: float,
                         max_pieces: int = 1_000_000,
-                        deadline: Optional[float] = None) -> PushRegionResult:
+                        deadline: Optional[float] = None,
+                        warm_start: Optional[PushRegionResult] = None,
+                        cone: Optional[TargetCone] = None) -> PushRegionResult:
     r"""
     Classify the boundary into pushing-region pieces by recursive subdivision (§5).
 
@@ -660,7 +720,19 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     Casteljau's algorithm (:func:`seating_planner.geometry.bezier_split` applied
     to the piece's own control points, which keeps their original
     ``(segment, tau0, tau1)``).  Arc lengths are 16-point Gauss-Legendre
-    quadratures on each piece (exact for straight segments).
+    quadratures on each piece (exact for straight segments).  Pieces are
+    split in the part frame and rotated to the fixture frame for their cones.
+
+    Warm start: the subdivision is a function of the status of each visited
+    piece alone (a piece is visited exactly when all its ancestors were
+    undecided).  So when ``warm_start`` holds the tree of an earlier call with
+    the same boundary, friction, resolution and ``max_pieces``, all its
+    visited pieces are classified again at this pose and target in *one*
+    batch; if every split piece is still undecided and every leaf has its
+    old status, the subdivision from scratch would visit the same pieces and
+    return the same partition, which is returned (``warm_started`` set)
+    without the level-by-level loop.  Otherwise the subdivision runs from
+    scratch.  The result is the same either way; only the time differs.
 
     Parameters
     ----------
@@ -683,6 +755,10 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
         A :func:`time.perf_counter` time: when the next level (at most twice
         the pieces of the last one) is predicted to end after it, the
         undecided pieces are reported partial and ``budget_reached`` is set.
+    warm_start : PushRegionResult, optional
+        An earlier result (typically of the previous pose) to re-certify first.
+    cone : TargetCone, optional
+        ``target_cone(target)``, when the caller has it already.
 
     Returns
     -------
@@ -706,24 +782,37 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     if int(max_pieces) < 1:
         raise InvalidInputError('must be >= 1', field='max_pieces')
     rot, _ = pose_matrix(pose)
-    cone = target_cone(target)
+    cos, sin = float(rot[0, 0]), float(rot[1, 0])
+    if cone is None:
+        cone = target_cone(target)
+    key = (boundary, float(pusher_friction), res, int(max_pieces))
+    tree = None if warm_start is None else warm_start.tree
+    if tree is not None and tree.key == key:
+        status = _final_status(_rotate(tree.ctrl, cos, sin), tree.length, pusher_friction,
+                               target, cone, res)
+        if np.array_equal(status, tree.status):
+            return PushRegionResult(
+                pieces=warm_start.pieces, cone_tests=warm_start.cone_tests,
+                levels=warm_start.levels, elapsed=time.perf_counter() - start,
+                in_length=warm_start.in_length, out_length=warm_start.out_length,
+                partial_length=warm_start.partial_length, warm_started=True, tree=tree)
     piece_length = _PieceLength.of_degree(boundary.degree)
     n = boundary.n_segments
-    ctrl = boundary.bezier() @ rot.T          # r vectors: from the COM, fixture frame
+    body = boundary.bezier()                 # part frame, from the COM
     seg = np.arange(n)
     t0 = np.zeros(n)
     t1 = np.ones(n)
     leaves = []
+    visited = []                             # (ctrl, length, status) per level, for the tree
     tests = 0
     level = 0
-    budget_reached = False
+    budget_reached = cut_short = False
     level_start = time.perf_counter()
     while True:
-        cones = piece_wrench_cones(ctrl, pusher_friction)
         tests += seg.size
-        status = _classify(cones.rays, cones.valid, target, cone)
-        length = piece_length(ctrl)
-        status[(status == _UNDECIDED) & (length < res)] = _PARTIAL
+        length = piece_length(body)
+        status = _final_status(_rotate(body, cos, sin), length, pusher_friction, target,
+                               cone, res)
         split = status == _UNDECIDED
         level += 1
         now = time.perf_counter()
@@ -733,14 +822,16 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
         if level >= MAX_LEVEL or out_of_time or \
                 2 * int(np.count_nonzero(split)) > int(max_pieces):
             budget_reached = bool(out_of_time)
+            cut_short = bool(np.any(split))
             status[split] = _PARTIAL
             split[:] = False
         done = ~split
+        visited.append((body, length, status.copy()))
         leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
         if not np.any(split):
             break
-        left, right = bezier_split(ctrl[split], 0.5)
-        ctrl = np.concatenate([left, right])
+        left, right = bezier_split(body[split], 0.5)
+        body = np.concatenate([left, right])
         s, a, b = seg[split], t0[split], t1[split]
         mid = 0.5 * (a + b)
         seg = np.concatenate([s, s])
@@ -758,10 +849,17 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     pieces = tuple(RegionPiece(int(s), float(a), float(b), STATUSES[int(c)], float(ell))
                    for s, a, b, c, ell in zip(m_seg, m_t0, m_t1, m_st, m_len))
     totals = [float(np.sum(m_len[m_st == code])) for code in (_IN, _OUT, _PARTIAL)]
+    if not cut_short:
+        ctrl, lengths, codes = (np.concatenate(x) for x in zip(*visited))
+        for arr in (ctrl, lengths, codes):
+            arr.setflags(write=False)
+        tree = RegionTree(key=key, ctrl=ctrl, length=lengths, status=codes)
+    else:
+        tree = None
     return PushRegionResult(pieces=pieces, cone_tests=tests, levels=level,
                             elapsed=time.perf_counter() - start, in_length=totals[0],
                             out_length=totals[1], partial_length=totals[2],
-                            budget_reached=budget_reached)
+                            budget_reached=budget_reached, tree=tree)
 
 
 # ----------------------------------------------------------------------------------------------

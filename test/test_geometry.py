@@ -507,3 +507,19 @@ def test_fixel_inside_bspline_part_is_penetration():
 def test_huge_coordinates_are_refused_not_overflowed():
     with pytest.raises(GeometryError, match='beyond'):
         Boundary('polygon', np.array([[0.0, 0.0], [1e300, 0.0], [0.0, 1e300]]))
+
+
+def test_polygon_edge_roots_equal_the_general_root_finder_on_elevated_lines():
+    from seating_planner.geometry import _roots_unit_interval
+    rng = np.random.default_rng(11)
+    lines = np.vstack([rng.uniform(-1.0, 1.0, (2000, 2)),
+                       [[0.0, 1.0], [1.0, 0.0], [0.5, 0.5], [0.0, 0.0], [-1e-9, 1.0]]])
+    elevated = np.stack([lines[:, 0], (2 * lines[:, 0] + lines[:, 1]) / 3,
+                         (lines[:, 0] + 2 * lines[:, 1]) / 3, lines[:, 1]], axis=1)
+    fast = _roots_unit_interval(lines)
+    general = _roots_unit_interval(elevated)
+    assert np.array_equal(np.isnan(fast), np.isnan(general))
+    np.testing.assert_allclose(fast[~np.isnan(fast)], general[~np.isnan(general)],
+                               rtol=0, atol=1e-12)
+    # A line crossing zero inside [0, 1] has exactly that root.
+    assert np.count_nonzero(~np.isnan(fast[:, 0])) > 500

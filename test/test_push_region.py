@@ -441,3 +441,64 @@ def test_deadline_stops_the_refinement_with_partial_pieces():
     assert region.partial_length > 0
     free = compute_push_region(boundary, pose, result.seating_set, 0.1, 0.05)
     assert not free.budget_reached and free.levels > 1
+
+
+# ----------------------------------------------------------------------------------------------
+# Warm start: re-certifying the previous subdivision equals subdividing from scratch
+# ----------------------------------------------------------------------------------------------
+
+def _region_at(name, pose, which, warm=None, mu=0.1, resolution=RESOLUTION):
+    problem = SCENARIOS[name](pose=pose)
+    target = targets(compute_seating_set(problem))[which]
+    part = problem.part
+    return compute_push_region(part.boundary, part.pose, target, mu, resolution,
+                               warm_start=warm)
+
+
+@pytest.mark.parametrize('name', sorted(SCENARIOS))
+@pytest.mark.parametrize('which', ['seating', 'stable'])
+def test_warm_start_equals_cold_subdivision_along_a_pose_walk(name, which):
+    base = np.array(SCENARIOS[name].__defaults__[0], dtype=float)
+    rng = np.random.default_rng(3)
+    previous = _region_at(name, tuple(base), which)
+    assert previous.tree is not None and not previous.warm_started
+    warm_count = 0
+    # 30 small steps (1e-5) and then 5 large ones (1e-2), which change the partition.
+    steps = [1e-5] * 30 + [1e-2] * 5
+    pose = base.copy()
+    for step in steps:
+        pose = pose + step * rng.standard_normal(3)
+        cold = _region_at(name, tuple(pose), which)
+        warm = _region_at(name, tuple(pose), which, warm=previous)
+        assert warm.pieces == cold.pieces
+        assert (warm.cone_tests, warm.levels) == (cold.cone_tests, cold.levels)
+        assert warm.in_length == pytest.approx(cold.in_length, rel=1e-12, abs=1e-15)
+        warm_count += warm.warm_started
+        previous = warm
+    # Most small steps keep every certificate; the run must have exercised both paths.
+    assert warm_count >= 20
+    assert warm_count < len(steps)
+
+
+def test_warm_start_needs_the_same_subdivision_parameters():
+    pose = (0.1, 0.05, 0.1)
+    first = _region_at('rectangle', pose, 'seating')
+    again = _region_at('rectangle', pose, 'seating', warm=first)
+    assert again.warm_started and again.pieces == first.pieces
+    finer = _region_at('rectangle', pose, 'seating', warm=first, resolution=RESOLUTION / 2)
+    assert not finer.warm_started
+    assert finer.pieces == _region_at('rectangle', pose, 'seating',
+                                      resolution=RESOLUTION / 2).pieces
+    other_mu = _region_at('rectangle', pose, 'seating', warm=first, mu=0.0)
+    assert not other_mu.warm_started
+
+
+def test_a_subdivision_cut_short_by_max_pieces_is_never_reused():
+    problem, result = scenario('egg')
+    part = problem.part
+    cut = compute_push_region(part.boundary, part.pose, result.seating_set, 0.1, 1e-4,
+                              max_pieces=8)
+    assert cut.tree is None
+    again = compute_push_region(part.boundary, part.pose, result.seating_set, 0.1, 1e-4,
+                                max_pieces=8, warm_start=cut)
+    assert not again.warm_started
