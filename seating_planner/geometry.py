@@ -772,9 +772,14 @@ class Boundary:
                                   np.array([float(tau1)]))[0])
 
     def segment_lengths(self) -> np.ndarray:
-        """Return the arc length of every segment, shape ``(n_segments,)``."""
-        n = self.n_segments
-        return _arc_lengths(self._bezier, np.zeros(n), np.ones(n))
+        """Return the arc length of every segment, shape ``(n_segments,)`` (read-only)."""
+        lengths = self.__dict__.get('_segment_lengths')
+        if lengths is None:     # computed once: the boundary is immutable
+            n = self.n_segments
+            lengths = _arc_lengths(self._bezier, np.zeros(n), np.ones(n))
+            lengths.setflags(write=False)
+            object.__setattr__(self, '_segment_lengths', lengths)
+        return lengths
 
     @property
     def perimeter(self) -> float:

@@ -164,10 +164,14 @@ def check_magnitude(values: Any, field: str, limit: float = MAX_MAGNITUDE) -> No
         Naming ``field`` and the largest value.
 
     """
-    arr = np.abs(np.asarray(values, dtype=float))
-    if arr.size and float(np.max(arr)) > limit:
+    if isinstance(values, (float, int)):      # the common scalar case, without numpy
+        largest = abs(float(values))
+    else:
+        arr = np.abs(np.asarray(values, dtype=float))
+        largest = float(np.max(arr)) if arr.size else 0.0
+    if largest > limit:
         raise InvalidInputError(f'must be within +-{limit:g}, got a value of magnitude '
-                                f'{float(np.max(arr)):.6g}', field=field)
+                                f'{largest:.6g}', field=field)
 
 
 def check_fixels(part: Part, fixels: Sequence[Fixel], field: str = 'fixels') -> None:

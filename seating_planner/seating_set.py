@@ -357,6 +357,7 @@ class MinEffortSolver:
         self._shape = None
         self._x = None
         self._y = None
+        self._a = None
 
     def solve(self, impulse_set: ImpulseSet, mass_matrix: np.ndarray) -> MinEffortResult:
         r"""
@@ -385,20 +386,25 @@ class MinEffortSolver:
         a_mat = np.asarray(impulse_set.A, dtype=float)
         b_vec = np.asarray(impulse_set.b, dtype=float)
         m_inv = np.diag(1.0 / np.diag(mass_matrix))
-        p_mat = sparse.csc_matrix(2.0 * m_inv)
-        a_csc = _dense_csc(a_mat)
         upper = np.full(len(b_vec), np.inf)
         key = (a_mat.shape, tuple(np.diag(m_inv)))
         warm = self._solver is not None and self._shape == key
         if warm:
-            self._solver.update(Ax=a_csc.data, l=b_vec, u=upper)
+            # The facet normals of a seating set do not depend on the pose: then only
+            # the bounds change and OSQP keeps its factorisation.
+            if np.array_equal(a_mat, self._a):
+                self._solver.update(l=b_vec, u=upper)
+            else:
+                self._solver.update(Ax=a_mat.ravel(order='F'), l=b_vec, u=upper)
             self._solver.warm_start(x=self._x, y=self._y)
         else:
             self._solver = osqp.OSQP()
-            self._solver.setup(P=p_mat, q=np.zeros(a_mat.shape[1]), A=a_csc, l=b_vec, u=upper,
-                               eps_abs=self._eps, eps_rel=self._eps, polishing=True,
-                               max_iter=self._max_iter, verbose=False, warm_starting=True)
+            self._solver.setup(P=sparse.csc_matrix(2.0 * m_inv), q=np.zeros(a_mat.shape[1]),
+                               A=_dense_csc(a_mat), l=b_vec, u=upper, eps_abs=self._eps,
+                               eps_rel=self._eps, polishing=True, max_iter=self._max_iter,
+                               verbose=False, warm_starting=True)
             self._shape = key
+        self._a = a_mat.copy()
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         x = np.array(res.x, dtype=float)
