@@ -6,7 +6,11 @@ Benchmark of the seating_planner node over ROS 2, cross-process (a script, not a
    served by a minimal rclpy node in its own process (same RMW, same
    SingleThreadedExecutor as the planner node) as the baseline, and
    ``/seating_planner/plan`` for the paper's Example 2 with a new part pose on
-   every call.  Answers are awaited with an ``executor.spin_once`` loop (not
+   every call, in two series: a pose walking by 1e-5 m/rad per call (a pose
+   estimate jittering around a part at rest: the planner re-certifies the
+   previous push-region subdivision in one batch) and a pose jumping by
+   centimetres every call (the subdivision runs from scratch every time).
+   Answers are awaited with an ``executor.spin_once`` loop (not
    ``spin_until_future_complete``).  p50 and p99 of each.
 2. Pose-to-``~/plan_result`` latency under a 100 Hz ``part_pose`` stream:
    receipt time of each plan minus the stamp of the pose it was computed from
@@ -109,17 +113,39 @@ def use_scenario(path: Path, tmp: Path) -> Path:
     return out
 
 
-def plan_request(i: int) -> PlanSeating.Request:
-    """Return a request with a pose that differs on every call."""
+#: Offsets of the "jumping" poses from the base pose: consecutive requests differ by
+#: centimetres and radians/10, so the planner cannot reuse the previous subdivision
+#: (for Example 2: each of them has another push-region partition).
+JUMPS = ((0.0, 0.0, 0.0), (0.03, 0.02, -0.04), (-0.02, 0.1, 0.03))
+
+
+def plan_request(i: int, jump: bool = False) -> PlanSeating.Request:
+    """
+    Return a request with a pose that differs on every call.
+
+    By default the pose walks by 1e-5 (m, rad) per call, like a pose estimate
+    jittering around a part at rest; with ``jump`` it also cycles through
+    :data:`JUMPS` (a warm start of the push region never applies).
+    """
     x, y, theta = INPUT['pose']
+    if jump:
+        dx, dy, dt = JUMPS[i % len(JUMPS)]
+        x, y, theta = x + dx, y + dy, theta + dt
     pose = (x + 1e-5 * (i % 201 - 100), y + 1e-5 * (i % 97 - 48), theta + 1e-5 * (i % 53 - 26))
     request = PlanSeating.Request(use_request_inputs=True, fixels=INPUT['fixels'])
     ma.pose_to_msg(pose, request.part_pose)
     return request
 
 
-def bench_services(executor, node, calls: int, warmup: int = 50) -> dict:
-    """Interleave Trigger and plan calls; return the round trips and planning times."""
+def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = False) -> dict:
+    """
+    Interleave Trigger and plan calls; return the round trips and planning times.
+
+    Each round is an empty call and a plan whose pose differs from the one
+    before (:func:`plan_request`: a 1e-5 walk, or with ``jump`` a pose that
+    also jumps by centimetres every call, so the push region is never
+    warm-started).
+    """
     trigger = node.create_client(Trigger, '/bench_trigger')
     plan = node.create_client(PlanSeating, '/seating_planner/plan')
     rh.wait_for_service(executor, trigger)
@@ -127,13 +153,15 @@ def bench_services(executor, node, calls: int, warmup: int = 50) -> dict:
     empty, planned, planning, statuses, push_points = [], [], [], set(), []
     for i in range(warmup + calls):
         t_empty, _ = timed_call(executor, trigger, Trigger.Request())
-        t_plan, response = timed_call(executor, plan, plan_request(i))
+        t_plan, response = timed_call(executor, plan, plan_request(i, jump))
         if i >= warmup:
             empty.append(t_empty)
             planned.append(t_plan)
             planning.append(response.planning_time)
             statuses.add(ma.status_name(response.status))
             push_points.append(len(response.push_points))
+    node.destroy_client(trigger)
+    node.destroy_client(plan)
     return {'empty': np.array(empty), 'plan': np.array(planned),
             'planning_time': np.array(planning), 'statuses': sorted(statuses),
             'push_points': int(np.median(push_points)),
@@ -215,6 +243,7 @@ def main(argv=None) -> int:
             node = rclpy.create_node('bench_client', context=ctx, start_parameter_services=False)
             with rh.executor_with(ctx, node) as executor:
                 services = bench_services(executor, node, args.calls)
+                jumping = bench_services(executor, node, args.calls, jump=True)
                 stream = bench_stream(executor, node, args.stream_seconds)
     finally:
         for proc in (node_proc, trigger_proc):
@@ -234,15 +263,18 @@ def main(argv=None) -> int:
           f'{os.cpu_count()} CPUs, Python {platform.python_version()}')
     print(f'  rmw      {rclpy.get_rmw_implementation_identifier()}, SingleThreadedExecutor, '
           f'cross-process, domain {domain} (localhost)')
-    empty, planned = services['empty'], services['plan']
-    print(f'service round trips, {len(planned)} calls each, interleaved, spin_once loop:')
-    print(f'  std_srvs/Trigger (empty)   {figures(empty)}')
-    print(f'  ~/plan ({INPUT["name"]})'.ljust(29) + figures(planned))
-    print(f'    of which planning        {figures(services["planning_time"])}')
-    ratio = np.percentile(planned, 50) / np.percentile(empty, 50)
-    print(f'  ~/plan p50 / empty p50 = {ratio:.2f} (target <= 2); statuses '
-          f'{services["statuses"]}; push points per answer {services["push_points"]}; '
-          f'region pieces {services["region_pieces"]}')
+    for label, series in (('walking pose (1e-5 per call)', services),
+                          ('jumping pose (no warm start)', jumping)):
+        empty, planned = series['empty'], series['plan']
+        print(f'service round trips, {len(planned)} calls each, interleaved, spin_once loop, '
+              f'{label}:')
+        print(f'  std_srvs/Trigger (empty)   {figures(empty)}')
+        print(f'  ~/plan ({INPUT["name"]})'.ljust(29) + figures(planned))
+        print(f'    of which planning        {figures(series["planning_time"])}')
+        ratio = np.percentile(planned, 50) / np.percentile(empty, 50)
+        print(f'  ~/plan p50 / empty p50 = {ratio:.2f} (target <= 2); statuses '
+              f'{series["statuses"]}; push points per answer {series["push_points"]}; '
+              f'region pieces {series["region_pieces"]}')
     received = stream['received']
     latency = np.array([r[1] for r in received])
     backlog = np.array([r[2] for r in received])

@@ -15,7 +15,10 @@ Interface (node name ``seating_planner``):
 * publishes ``~/plan_result`` (``SeatingPlan``, transient local) after every
   topic-driven replan, and ``~/markers`` (``visualization_msgs/MarkerArray``,
   transient local) with the boundary coloured by push-region status, the push
-  arrows and the fixels.
+  arrows and the fixels.  Markers cost about as much as a plan to build and
+  send, so they are built only while ``~/markers`` has a subscriber; a new
+  subscriber (RViz started later) is sent the markers of the newest plan at
+  once.
 
 Replanning: the subscription callbacks only store the newest message and
 mark the inputs dirty, then trigger a guard condition; the guard's callback
@@ -73,6 +76,7 @@ import numpy as np
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult)
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
@@ -309,7 +313,10 @@ class SeatingPlannerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._result_pub = self.create_publisher(SeatingPlan, '~/plan_result', LATCHED_QOS)
-        self._marker_pub = self.create_publisher(MarkerArray, '~/markers', LATCHED_QOS)
+        self._markers_pending = None
+        self._marker_pub = self.create_publisher(
+            MarkerArray, '~/markers', LATCHED_QOS,
+            event_callbacks=PublisherEventCallbacks(matched=self._on_markers_matched))
         self._replan_guard = self.create_guard_condition(self._on_replan)
         self._pose_sub = self.create_subscription(
             PoseStamped, 'part_pose', self._on_pose, POSE_QOS)
@@ -394,10 +401,26 @@ class SeatingPlannerNode(Node):
             self._result_pub.publish(msg)
             self.plan_count += 1
             self.last_plan = msg
-            self._marker_pub.publish(ma.plan_markers(
-                result, config.fixture_frame, msg.header.stamp, msg.status, msg.message))
+            self._markers_pending = (result, config.fixture_frame, msg.header.stamp,
+                                     msg.status, msg.message)
+            if self._marker_pub.get_subscription_count() > 0:
+                self._publish_markers()
         except Exception as exc:
             self._unexpected('replanning', exc)
+
+    def _publish_markers(self) -> None:
+        """Publish the markers of the newest topic-driven plan (built only when subscribed)."""
+        pending, self._markers_pending = self._markers_pending, None
+        if pending is not None:
+            self._marker_pub.publish(ma.plan_markers(*pending))
+
+    def _on_markers_matched(self, status) -> None:
+        """Send a new ``~/markers`` subscriber (RViz) the markers skipped until now."""
+        try:
+            if status.current_count_change > 0 and self.context.ok():
+                self._publish_markers()
+        except Exception as exc:
+            self._unexpected('publishing markers', exc)
 
     def _check_topic_inputs(self) -> Optional[Tuple[int, str]]:
         """Return ``(status, message)`` when the topic inputs cannot be planned, else None."""

@@ -40,6 +40,7 @@ Both use the contact points at the seated configuration.
 """
 
 from dataclasses import dataclass
+import functools
 import time
 from typing import Optional, Tuple
 
@@ -205,15 +206,33 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
 def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet
                  ) -> Tuple[ImpulseSet, ImpulseSet]:
     """Return the conservative and the frictional stable seating sets of §3.3."""
-    seated_points = np.array([c.seated_point for c in problem.contacts])
-    normals = np.array([c.normal for c in problem.contacts])
-    w_n0, w_t0 = contact_jacobians(seated_points, normals, model.dof)
-    check_fixture(w_n0, 'W_n at the seated configuration')
-    conservative = ImpulseSet.translated_cone(np.zeros(model.dof), -w_n0.T)
-    edges = np.vstack([-(w_n0 + model.mu * w_t0).T, -(w_n0 - model.mu * w_t0).T])
-    frictional = ImpulseSet.translated_cone(np.zeros(model.dof), edges)
+    seated_points = np.array([c.seated_point for c in problem.contacts], dtype=float)
+    normals = np.array([c.normal for c in problem.contacts], dtype=float)
+    conservative, frictional = _stability_cones(
+        seated_points.tobytes(), normals.tobytes(), np.asarray(model.mu, dtype=float).tobytes(),
+        model.dof)
     cost = model.M_inv
     return seating.intersect(conservative, cost=cost), seating.intersect(frictional, cost=cost)
+
+
+@functools.lru_cache(maxsize=64)
+def _stability_cones(seated_points: bytes, normals: bytes, mu: bytes, dof: int
+                     ) -> Tuple[ImpulseSet, ImpulseSet]:
+    """
+    Return the conservative and the frictional stability cones (eqs 25-27).
+
+    They depend on the seated contacts only, not on the pose, so they are
+    memoised on the values (arrays passed as bytes).
+    """
+    seated = np.frombuffer(seated_points, dtype=float).reshape(-1, 2)
+    nrm = np.frombuffer(normals, dtype=float).reshape(-1, 2)
+    friction = np.frombuffer(mu, dtype=float)
+    w_n0, w_t0 = contact_jacobians(seated, nrm, dof)
+    check_fixture(w_n0, 'W_n at the seated configuration')
+    conservative = ImpulseSet.translated_cone(np.zeros(dof), -w_n0.T)
+    edges = np.vstack([-(w_n0 + friction * w_t0).T, -(w_n0 - friction * w_t0).T])
+    frictional = ImpulseSet.translated_cone(np.zeros(dof), edges)
+    return conservative, frictional
 
 
 def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,

@@ -539,6 +539,33 @@ def test_published_pose_triggers_plan_result_and_markers(harness):
     assert late[-1].header.stamp == pose.header.stamp
 
 
+def test_markers_are_built_only_for_subscribers_and_sent_to_a_late_one(harness):
+    h = harness
+    h.client.destroy_subscription(h.marker_sub)
+    h.spin_until(lambda: h.node._marker_pub.get_subscription_count() == 0,
+                 'the marker subscription to go away')
+    h.publish_fixels()
+    built = []
+    original = ma.plan_markers
+
+    def counting(*args):
+        built.append(args)
+        return original(*args)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ma, 'plan_markers', counting)
+        first = h.wait_plan_of(h.publish_pose())
+        second = h.wait_plan_of(h.publish_pose(pose=(0.06, 0.1, -0.06)))
+        assert not built                        # nobody listens: no markers built
+        late = []
+        h.client.create_subscription(MarkerArray, '/seating_planner/markers', late.append,
+                                     QoSProfile(depth=10))
+        h.spin_until(lambda: late, 'the markers of the newest plan')
+    assert len(built) == 1 and built[0][2] == second.header.stamp != first.header.stamp
+    stamps = {m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
+              for m in late[-1].markers if m.action != Marker.DELETEALL}
+    assert stamps == {second.header.stamp.sec * 10 ** 9 + second.header.stamp.nanosec}
+
+
 def test_fixels_are_latched_for_a_late_node(make_harness):
     h = make_harness()
     h.publish_fixels()
