@@ -29,7 +29,7 @@ import numpy as np
 from seating_planner.model import build_model, DiscreteModel, Problem
 from seating_planner.multistep import fixels_from_problem, simulate_pushes
 from seating_planner.nonuniqueness import certain_intervals, certain_range, classify_impulse
-from seating_planner.push_region import compute_push_region, PushRegionResult
+from seating_planner.push_region import compute_push_region, PushRegionResult, target_cone
 from seating_planner.ranking import PushPoint, rank_push_points
 from seating_planner.scenario import check_limits, Scenario
 from seating_planner.seating_set import (
@@ -142,9 +142,10 @@ class Planner:
             target = seating.stable_seating_set if config.require_stability \
                 else seating.seating_set
             friction = scenario.pusher.friction
+            cone = target_cone(target)
             region = compute_push_region(part.boundary, part.pose, target, friction,
                                          config.resolution, deadline=deadline,
-                                         warm_start=self._last_region)
+                                         warm_start=self._last_region, cone=cone)
             self._last_region = region
             reached = region.budget_reached
             t_region = time.perf_counter()

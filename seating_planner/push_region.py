@@ -668,6 +668,9 @@ class RegionTree:
     ctrl : numpy.ndarray
         ``(k, d + 1, 2)`` Bezier control points of the visited pieces, part
         frame, relative to the centre of mass.
+    rays, valid : numpy.ndarray
+        ``(k, 4, 3)`` and ``(k,)``: their wrench cones in the part frame
+        (:func:`seating_planner.wrench_bounds.piece_wrench_cones`).
     length : numpy.ndarray
         ``(k,)`` arc lengths [m].
     status : numpy.ndarray
@@ -678,30 +681,36 @@ class RegionTree:
 
     key: tuple
     ctrl: np.ndarray
+    rays: np.ndarray
+    valid: np.ndarray
     length: np.ndarray
     status: np.ndarray
 
 
-def _rotate(ctrl: np.ndarray, cos: float, sin: float) -> np.ndarray:
-    """
-    Rotate ``(k, d + 1, 2)`` points by an angle, element by element.
+def _rotate_rays(rays: np.ndarray, cos: float, sin: float) -> np.ndarray:
+    r"""
+    Map part-frame wrenches ``(..., 3)`` to the fixture frame.
 
-    Elementwise products (not a matrix product) so that a piece's rotated
-    control points do not depend on the batch it is computed in: a warm start
-    reproduces the cold subdivision bit for bit.
+    A wrench :math:`(d, r \times d)` of the part frame is
+    :math:`(R d, r \times d)` in the fixture frame (the moment does not
+    change under a rotation), so a cone containing a piece's part-frame
+    wrenches maps to one containing its fixture-frame wrenches.  Elementwise
+    products (not a matrix product), so that a piece's rotated cone does not
+    depend on the batch it is computed in: a warm start reproduces the cold
+    subdivision bit for bit.
     """
-    x, y = ctrl[..., 0], ctrl[..., 1]
-    out = np.empty_like(ctrl)
+    x, y = rays[..., 0], rays[..., 1]
+    out = np.empty_like(rays)
     out[..., 0] = cos * x - sin * y
     out[..., 1] = sin * x + cos * y
+    out[..., 2] = rays[..., 2]
     return out
 
 
-def _final_status(ctrl: np.ndarray, length: np.ndarray, pusher_friction: float,
+def _final_status(rays: np.ndarray, valid: np.ndarray, length: np.ndarray,
                   target: ImpulseSet, cone: TargetCone, res: float) -> np.ndarray:
-    """Classify pieces (fixture-frame ``ctrl``): in / out / partial (short) / undecided."""
-    cones = piece_wrench_cones(ctrl, pusher_friction)
-    status = _classify(cones.rays, cones.valid, target, cone)
+    """Classify pieces (fixture-frame cone ``rays``): in / out / partial (short) / undecided."""
+    status = _classify(rays, valid, target, cone)
     status[(status == _UNDECIDED) & (length < res)] = _PARTIAL
     return status
 
@@ -721,7 +730,8 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     to the piece's own control points, which keeps their original
     ``(segment, tau0, tau1)``).  Arc lengths are 16-point Gauss-Legendre
     quadratures on each piece (exact for straight segments).  Pieces are
-    split in the part frame and rotated to the fixture frame for their cones.
+    split and their cones built in the part frame; the cones are then rotated
+    to the fixture frame (:func:`_rotate_rays`).
 
     Warm start: the subdivision is a function of the status of each visited
     piece alone (a piece is visited exactly when all its ancestors were
@@ -788,7 +798,7 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     key = (boundary, float(pusher_friction), res, int(max_pieces))
     tree = None if warm_start is None else warm_start.tree
     if tree is not None and tree.key == key:
-        status = _final_status(_rotate(tree.ctrl, cos, sin), tree.length, pusher_friction,
+        status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
                                target, cone, res)
         if np.array_equal(status, tree.status):
             return PushRegionResult(
@@ -811,7 +821,8 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     while True:
         tests += seg.size
         length = piece_length(body)
-        status = _final_status(_rotate(body, cos, sin), length, pusher_friction, target,
+        cones = piece_wrench_cones(body, pusher_friction)
+        status = _final_status(_rotate_rays(cones.rays, cos, sin), cones.valid, length, target,
                                cone, res)
         split = status == _UNDECIDED
         level += 1
@@ -826,7 +837,7 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
             status[split] = _PARTIAL
             split[:] = False
         done = ~split
-        visited.append((body, length, status.copy()))
+        visited.append((body, cones.rays, cones.valid, length, status.copy()))
         leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
         if not np.any(split):
             break
@@ -850,10 +861,11 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
                    for s, a, b, c, ell in zip(m_seg, m_t0, m_t1, m_st, m_len))
     totals = [float(np.sum(m_len[m_st == code])) for code in (_IN, _OUT, _PARTIAL)]
     if not cut_short:
-        ctrl, lengths, codes = (np.concatenate(x) for x in zip(*visited))
-        for arr in (ctrl, lengths, codes):
+        ctrl, rays, valid, lengths, codes = (np.concatenate(x) for x in zip(*visited))
+        for arr in (ctrl, rays, valid, lengths, codes):
             arr.setflags(write=False)
-        tree = RegionTree(key=key, ctrl=ctrl, length=lengths, status=codes)
+        tree = RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths,
+                          status=codes)
     else:
         tree = None
     return PushRegionResult(pieces=pieces, cone_tests=tests, levels=level,
