@@ -35,6 +35,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Optional
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'test'))
@@ -53,10 +54,25 @@ from std_srvs.srv import Trigger  # noqa: E402
 import yaml  # noqa: E402
 
 
-def serve_trigger() -> int:
-    """Serve ``/bench_trigger`` (std_srvs/Trigger) until SIGINT/SIGTERM (the baseline server)."""
+def serve_trigger(params_file: Path, scenario: Optional[Path]) -> int:
+    """
+    Serve the baselines until SIGINT/SIGTERM, from a minimal node of their own.
+
+    ``/bench_trigger`` (std_srvs/Trigger) is the empty call.
+    ``/bench_canned_plan`` (PlanSeating) answers every request with one
+    response computed at start-up by the library for the benchmark's input:
+    the cost of carrying a plan's request and response through rclpy and the
+    middleware, with no planning.
+    """
     from rclpy.executors import ExternalShutdownException
-    from seating_planner.ros_node import spin
+    from seating_planner.planner import Planner
+    from seating_planner.ros_node import DEFAULTS, NodeConfig, spin
+    if scenario is not None:
+        use_scenario(scenario, params_file.parent)
+    config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})
+    fixels = ma.fixels_from_msgs(INPUT['fixels'], 'fixels', config.default_fixel_friction)
+    canned = PlanSeating.Response()
+    ma.plan_to_msg(Planner().plan(config.scenario(INPUT['pose'], fixels)), canned)
     rclpy.init()
     node = rclpy.create_node('bench_trigger_server')
 
@@ -64,6 +80,7 @@ def serve_trigger() -> int:
         response.success = True
         return response
     node.create_service(Trigger, '/bench_trigger', answer)
+    node.create_service(PlanSeating, '/bench_canned_plan', lambda request, response: canned)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
@@ -137,17 +154,18 @@ def plan_request(i: int, jump: bool = False) -> PlanSeating.Request:
     return request
 
 
-def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = False) -> dict:
+def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = False,
+                   service: str = '/seating_planner/plan') -> dict:
     """
     Interleave Trigger and plan calls; return the round trips and planning times.
 
     Each round is an empty call and a plan whose pose differs from the one
     before (:func:`plan_request`: a 1e-5 walk, or with ``jump`` a pose that
     also jumps by centimetres every call, so the push region is never
-    warm-started).
+    warm-started), sent to ``service``.
     """
     trigger = node.create_client(Trigger, '/bench_trigger')
-    plan = node.create_client(PlanSeating, '/seating_planner/plan')
+    plan = node.create_client(PlanSeating, service)
     rh.wait_for_service(executor, trigger)
     rh.wait_for_service(executor, plan)
     empty, planned, planning, statuses, push_points = [], [], [], set(), []
@@ -226,22 +244,26 @@ def main(argv=None) -> int:
     parser.add_argument('--scenario', type=Path, help='a fixel scenario YAML to plan instead')
     parser.add_argument('--serve-trigger', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.serve_trigger:
-        return serve_trigger()
     tmp = Path(tempfile.mkdtemp(prefix='bench_ros_'))
     params_file = rh.PARAMS_FILE if args.scenario is None else use_scenario(args.scenario, tmp)
+    if args.serve_trigger:
+        return serve_trigger(params_file, args.scenario)
 
     domain = rh.isolate_domain(offset=61)
     env = rh.domain_env(domain)
     node_proc = subprocess.Popen(
         [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(params_file),
          '--log-level', 'warn'], cwd=ROOT, env=env)
-    trigger_proc = subprocess.Popen([sys.executable, __file__, '--serve-trigger'], cwd=ROOT,
-                                    env=env)
+    trigger_proc = subprocess.Popen(
+        [sys.executable, __file__, '--serve-trigger']
+        + ([] if args.scenario is None else ['--scenario', str(args.scenario)]), cwd=ROOT,
+        env=env)
     try:
         with rh.ros_context(domain) as ctx:
             node = rclpy.create_node('bench_client', context=ctx, start_parameter_services=False)
             with rh.executor_with(ctx, node) as executor:
+                canned = bench_services(executor, node, args.calls,
+                                        service='/bench_canned_plan')
                 services = bench_services(executor, node, args.calls)
                 jumping = bench_services(executor, node, args.calls, jump=True)
                 stream = bench_stream(executor, node, args.stream_seconds)
@@ -263,16 +285,19 @@ def main(argv=None) -> int:
           f'{os.cpu_count()} CPUs, Python {platform.python_version()}')
     print(f'  rmw      {rclpy.get_rmw_implementation_identifier()}, SingleThreadedExecutor, '
           f'cross-process, domain {domain} (localhost)')
-    for label, series in (('walking pose (1e-5 per call)', services),
+    for label, series in (('canned answer (no planning: the transport floor)', canned),
+                          ('walking pose (1e-5 per call)', services),
                           ('jumping pose (no warm start)', jumping)):
         empty, planned = series['empty'], series['plan']
         print(f'service round trips, {len(planned)} calls each, interleaved, spin_once loop, '
               f'{label}:')
         print(f'  std_srvs/Trigger (empty)   {figures(empty)}')
-        print(f'  ~/plan ({INPUT["name"]})'.ljust(29) + figures(planned))
-        print(f'    of which planning        {figures(series["planning_time"])}')
+        name = 'canned PlanSeating' if series is canned else f'~/plan ({INPUT["name"]})'
+        print(f'  {name}'.ljust(29) + figures(planned))
+        if series is not canned:
+            print(f'    of which planning        {figures(series["planning_time"])}')
         ratio = np.percentile(planned, 50) / np.percentile(empty, 50)
-        print(f'  ~/plan p50 / empty p50 = {ratio:.2f} (target <= 2); statuses '
+        print(f'  p50 / empty p50 = {ratio:.2f} (target for ~/plan <= 2); statuses '
               f'{series["statuses"]}; push points per answer {series["push_points"]}; '
               f'region pieces {series["region_pieces"]}')
     received = stream['received']
