@@ -71,6 +71,7 @@ spaced evenly in arc length.
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
 import time
 from typing import Optional, Tuple
@@ -656,6 +657,53 @@ class _PieceLength:
         return speed @ self.weights
 
 
+#: Levels of the piece cache hold at most this many pieces (all the pieces of the level).
+MAX_CACHED_LEVEL_PIECES = 4096
+
+
+class _PieceLevels:
+    """
+    The pieces of every subdivision level of one boundary, part frame, built on demand.
+
+    Level ``L`` holds all ``n 2^L`` pieces (piece ``segment * 2^L + k`` spans
+    :math:`[k 2^{-L}, (k + 1) 2^{-L}]` of its segment; its children in level
+    ``L + 1`` are ``2 i`` and ``2 i + 1``): control points, the four-ray cone
+    of :func:`seating_planner.wrench_bounds.piece_wrench_cones` for the
+    pusher friction, and the arc length.  None of this depends on the pose or
+    the target, so a search from scratch only gathers the pieces it visits
+    and classifies them.  Levels beyond :data:`MAX_CACHED_LEVEL_PIECES` are
+    not kept: the search builds those pieces itself, with the same functions
+    (elementwise per piece, so cached and uncached pieces are equal).
+    """
+
+    def __init__(self, boundary: Boundary, pusher_friction: float) -> None:
+        self._friction = pusher_friction
+        self._length = _PieceLength.of_degree(boundary.degree)
+        self._levels = [(np.asarray(boundary.bezier()),) + self.pieces(boundary.bezier())]
+
+    def pieces(self, ctrl: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the part-frame cone rays ``(k, 4, 3)``, validity and lengths of pieces."""
+        cones = piece_wrench_cones(ctrl, self._friction)
+        return cones.rays, cones.valid, self._length(ctrl)
+
+    def level(self, level: int) -> Optional[tuple]:
+        """Return ``(ctrl, rays, valid, length)`` of the pieces of ``level`` (None: too many)."""
+        while len(self._levels) <= level:
+            ctrl = self._levels[-1][0]
+            if 2 * ctrl.shape[0] > MAX_CACHED_LEVEL_PIECES:
+                return None
+            left, right = bezier_split(ctrl, 0.5)
+            children = np.stack([left, right], axis=1).reshape((-1,) + ctrl.shape[1:])
+            self._levels.append((children,) + self.pieces(children))
+        return self._levels[level]
+
+
+@functools.lru_cache(maxsize=8)
+def _piece_levels(boundary: Boundary, pusher_friction: float) -> _PieceLevels:
+    """Return the (memoised) piece cache of a boundary and pusher friction."""
+    return _PieceLevels(boundary, pusher_friction)
+
+
 @dataclass(frozen=True)
 class RegionTree:
     """
@@ -731,7 +779,10 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     ``(segment, tau0, tau1)``).  Arc lengths are 16-point Gauss-Legendre
     quadratures on each piece (exact for straight segments).  Pieces are
     split and their cones built in the part frame; the cones are then rotated
-    to the fixture frame (:func:`_rotate_rays`).
+    to the fixture frame (:func:`_rotate_rays`).  The part-frame pieces do
+    not depend on the pose or the target: they are kept per boundary and
+    pusher friction for the levels of up to :data:`MAX_CACHED_LEVEL_PIECES`
+    pieces (:class:`_PieceLevels`), and a search only gathers and classifies.
 
     Warm start: the subdivision is a function of the status of each visited
     piece alone (a piece is visited exactly when all its ancestors were
@@ -806,24 +857,27 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
                 levels=warm_start.levels, elapsed=time.perf_counter() - start,
                 in_length=warm_start.in_length, out_length=warm_start.out_length,
                 partial_length=warm_start.partial_length, warm_started=True, tree=tree)
-    piece_length = _PieceLength.of_degree(boundary.degree)
+    levels = _piece_levels(boundary, float(pusher_friction))
     n = boundary.n_segments
     body = boundary.bezier()                 # part frame, from the COM
+    index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
     seg = np.arange(n)
     t0 = np.zeros(n)
     t1 = np.ones(n)
     leaves = []
-    visited = []                             # (ctrl, length, status) per level, for the tree
+    visited = []                             # (ctrl, rays, valid, length, status) per level
     tests = 0
     level = 0
     budget_reached = cut_short = False
     level_start = time.perf_counter()
     while True:
         tests += seg.size
-        length = piece_length(body)
-        cones = piece_wrench_cones(body, pusher_friction)
-        status = _final_status(_rotate_rays(cones.rays, cos, sin), cones.valid, length, target,
-                               cone, res)
+        cached = levels.level(level)
+        if cached is not None:
+            body, rays, valid, length = (x[index] for x in cached)
+        else:
+            rays, valid, length = levels.pieces(body)
+        status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone, res)
         split = status == _UNDECIDED
         level += 1
         now = time.perf_counter()
@@ -837,12 +891,14 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
             status[split] = _PARTIAL
             split[:] = False
         done = ~split
-        visited.append((body, cones.rays, cones.valid, length, status.copy()))
+        visited.append((body, rays, valid, length, status.copy()))
         leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
         if not np.any(split):
             break
-        left, right = bezier_split(body[split], 0.5)
-        body = np.concatenate([left, right])
+        if levels.level(level) is None:      # beyond the cached levels: split here
+            left, right = bezier_split(body[split], 0.5)
+            body = np.concatenate([left, right])
+        index = np.concatenate([2 * index[split], 2 * index[split] + 1])
         s, a, b = seg[split], t0[split], t1[split]
         mid = 0.5 * (a + b)
         seg = np.concatenate([s, s])

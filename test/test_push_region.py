@@ -502,3 +502,22 @@ def test_a_subdivision_cut_short_by_max_pieces_is_never_reused():
     again = compute_push_region(part.boundary, part.pose, result.seating_set, 0.1, 1e-4,
                                 max_pieces=8, warm_start=cut)
     assert not again.warm_started
+
+
+@pytest.mark.parametrize('cap', [1, 16, 64])
+def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatch):
+    import seating_planner.push_region as pr
+    problem, result = scenario('egg')
+    part = problem.part
+
+    def region():
+        pr._piece_levels.cache_clear()
+        return compute_push_region(part.boundary, part.pose, result.seating_set, 0.1, 0.002)
+    cached = region()
+    monkeypatch.setattr(pr, 'MAX_CACHED_LEVEL_PIECES', cap)
+    built = region()
+    pr._piece_levels.cache_clear()
+    assert built.pieces == cached.pieces
+    assert (built.cone_tests, built.levels) == (cached.cone_tests, cached.levels)
+    assert np.array_equal(built.tree.rays, cached.tree.rays)
+    assert cached.levels > 4       # the search went past every cap tried here
