@@ -11,7 +11,6 @@ push point also holds its 3-D impulse, which the message does not).
 from dataclasses import dataclass
 from typing import Any, Iterable, Optional, Sequence, Tuple
 
-from geometry_msgs.msg import Point, Vector3
 import numpy as np
 from seating_planner.errors import InvalidInputError
 from seating_planner_interfaces.msg import PushPoint as PushPointMsg
@@ -100,12 +99,14 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
     """
     msg = PushPointMsg() if msg is None else msg
     pos, direction = point.position, point.direction
-    msg.position = Point(x=float(pos[0]), y=float(pos[1]), z=0.0)
-    msg.direction = Vector3(x=float(direction[0]), y=float(direction[1]), z=0.0)
+    # Field by field into the nested messages (cheaper than new Point/Vector3 objects).
+    position, vector = msg.position, msg.direction
+    position.x, position.y, position.z = float(pos[0]), float(pos[1]), 0.0
+    vector.x, vector.y, vector.z = float(direction[0]), float(direction[1]), 0.0
     msg.segment = int(point.segment)
     for name in SCALAR_FIELDS:
         setattr(msg, name, float(getattr(point, name)))
-    msg.impulse = [float(v) for v in point.impulse]
+    msg.impulse = np.asarray(point.impulse, dtype=np.float64)
     msg.certainty = str(point.certainty)
     return msg
 
