@@ -15,6 +15,7 @@ Qhull call (Qhull rejects the flat and coplanar inputs that occur here).
 """
 
 from dataclasses import dataclass
+import functools
 import itertools
 from typing import Optional, Tuple
 
@@ -26,26 +27,74 @@ from seating_planner.errors import DegenerateFixtureError
 TOL = 1e-9
 
 
+def _row_norms(rows: np.ndarray) -> np.ndarray:
+    """
+    Return the Euclidean norms of the last axis, ``(..., d) -> (...)``.
+
+    The arithmetic of :func:`numpy.linalg.norm` with ``axis=-1`` (so the same
+    values to the last bit) without its overhead on tiny arrays.
+    """
+    return np.sqrt(np.add.reduce(rows * rows, axis=-1))
+
+
 def _unit_rows(rows: np.ndarray) -> np.ndarray:
-    norms = np.linalg.norm(rows, axis=1)
-    return rows / norms[:, None]
+    return rows / _row_norms(rows)[:, None]
+
+
+@functools.lru_cache(maxsize=64)
+def _strict_lower(n: int) -> np.ndarray:
+    """Return the read-only ``(n, n)`` bool mask of the entries below the diagonal."""
+    mask = np.tri(n, n, k=-1, dtype=bool)
+    mask.setflags(write=False)
+    return mask
 
 
 def _dedupe_rows(rows: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     """Return the rows of ``rows`` without near-duplicates, keeping first occurrences."""
     rows = np.asarray(rows, dtype=float)
-    if len(rows) < 2:
+    n = len(rows)
+    if n < 2:
         return rows
-    scale = np.maximum(1.0, np.max(np.abs(rows), axis=1))
-    close = np.max(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2) <= tol * scale[None, :]
-    earlier = np.tril(close, k=-1).any(axis=1)
-    return rows[~earlier]
+    scale = np.maximum.reduce(np.abs(rows), axis=1, initial=1.0)    # max(1, max_c |r_c|)
+    gap = np.maximum.reduce(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2)
+    close = (gap <= tol * scale) & _strict_lower(n)       # (i, j): row i near an earlier j
+    return rows[~np.logical_or.reduce(close, axis=1)]
 
 
+@functools.lru_cache(maxsize=256)
 def _combos(k: int, r: int) -> np.ndarray:
-    """All r-subsets of range(k) as an int array ``(C(k, r), r)``."""
+    """All r-subsets of range(k), lexicographic, as a read-only int array ``(C(k, r), r)``."""
     combos = list(itertools.combinations(range(k), r))
-    return np.array(combos, dtype=int).reshape(len(combos), r)
+    out = np.array(combos, dtype=int).reshape(len(combos), r)
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _pair_cross_index(k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return flat indices for the cross products of all row pairs of a ``(k, 3)`` array.
+
+    Returns
+    -------
+    index : numpy.ndarray
+        ``(4, m, 3)``, m = C(k, 2) pairs (i, j) in lexicographic order: with
+        ``t = rows.ravel()[index]``, ``t[0] * t[1] - t[2] * t[3]`` is
+        ``rows[i] x rows[j]``, the products and differences of
+        :func:`numpy.cross` in its order.
+    first, second : numpy.ndarray
+        ``(m,)`` i and j.
+
+    """
+    pairs = _combos(k, 2)
+    first, second = pairs[:, 0].copy(), pairs[:, 1].copy()
+    roll1 = np.array([1, 2, 0])
+    roll2 = np.array([2, 0, 1])
+    i3, j3 = 3 * first[:, None], 3 * second[:, None]
+    index = np.stack([i3 + roll1, j3 + roll2, i3 + roll2, j3 + roll1])
+    for arr in (index, first, second):
+        arr.setflags(write=False)
+    return index, first, second
 
 
 def _null_directions(rows: np.ndarray) -> np.ndarray:
@@ -56,15 +105,62 @@ def _null_directions(rows: np.ndarray) -> np.ndarray:
     """
     d = rows.shape[-1]
     if d == 3:
-        n = np.cross(rows[:, 0], rows[:, 1])
+        a, b = rows[:, 0], rows[:, 1]
+        n = np.empty(a.shape)
+        n[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+        n[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+        n[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     else:
         n = np.stack([-rows[:, 0, 1], rows[:, 0, 0]], axis=-1)
-    norm = np.linalg.norm(n, axis=-1)
-    scale = np.prod(np.linalg.norm(rows, axis=-1), axis=-1)
+    norm = _row_norms(n)
+    scale = np.multiply.reduce(_row_norms(rows), axis=-1)
     ok = norm > TOL * np.maximum(scale, 1e-300)
-    out = np.zeros_like(n)
-    out[ok] = n[ok] / norm[ok, None]
-    return out
+    return np.divide(n, norm[:, None], out=np.zeros_like(n), where=ok[:, None])
+
+
+def _subset_normals(rows: np.ndarray) -> np.ndarray:
+    """
+    Return the unit normals of the independent (d-1)-subsets of rows of norm about 1.
+
+    The nonzero rows of ``_null_directions(rows[_combos(k, d - 1)])``, in the
+    same order and with the same values; for d = 3 the cross products of all
+    pairs are formed with one gather (:func:`_pair_cross_index`).
+
+    Parameters
+    ----------
+    rows : numpy.ndarray
+        ``(k, d)``, ``k >= d - 1``, norms about 1 (no overflow in the products).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(m, d)``.
+
+    """
+    k, d = rows.shape
+    if d != 3:
+        cand = _null_directions(rows[_combos(k, d - 1)])
+        return cand[np.logical_or.reduce(cand != 0.0, axis=1)]
+    index, first, second = _pair_cross_index(k)
+    t = rows.ravel()[index]
+    n = t[0] * t[1] - t[2] * t[3]                                   # (m, 3)
+    norm = _row_norms(n)
+    row_norm = _row_norms(rows)
+    ok = norm > TOL * np.maximum(row_norm[first] * row_norm[second], 1e-300)
+    # A row that passes has a component of at least norm / sqrt(3): nonzero after division.
+    return n[ok] / norm[ok, None]
+
+
+def _supporting(cand: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """
+    Return the candidates c with ``rows @ c >= -TOL``, then the negated ones with ``<= TOL``.
+
+    The rows of ``c`` from ``vstack([cand, -cand])`` with all of
+    ``c @ rows.T >= -TOL``, in that order, with one matrix product.
+    """
+    dots = cand @ rows.T
+    return np.concatenate([cand[np.logical_and.reduce(dots >= -TOL, axis=1)],
+                           -cand[np.logical_and.reduce(dots <= TOL, axis=1)]])
 
 
 def cone_facets(generators: np.ndarray) -> np.ndarray:
@@ -90,14 +186,11 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     """
     gens = _unit_rows(np.asarray(generators, dtype=float))
     d = gens.shape[1]
-    if np.linalg.matrix_rank(gens, tol=1e-9) < d:
+    # numpy.linalg.matrix_rank(gens, tol=1e-9), without its overhead.
+    if np.count_nonzero(np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
-    cand = _null_directions(gens[_combos(len(gens), d - 1)])
-    cand = cand[np.any(cand != 0.0, axis=1)]
-    dots = cand @ gens.T
-    normals = np.vstack([cand[np.all(dots >= -TOL, axis=1)],
-                         -cand[np.all(dots <= TOL, axis=1)]])
+    normals = _supporting(_subset_normals(gens), gens)
     if not len(normals):
         raise DegenerateFixtureError('the cone has no facet: it is the whole space')
     return _dedupe_rows(normals)
@@ -106,6 +199,9 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
 def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
     """
     Vertices of ``{p : A p >= b}`` by enumeration of d-subsets of active constraints.
+
+    All the d-subsets are tested and solved in one batch; the vertices come in
+    the lexicographic order of the first subset that gives each.
 
     Parameters
     ----------
@@ -123,28 +219,79 @@ def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
     k, d = a_mat.shape
     if k < d:
         return np.zeros((0, d))
-    scale = 1.0 + np.max(np.abs(b_vec))
     combos = _combos(k, d)
     subs = a_mat[combos]
     regular = np.abs(np.linalg.det(subs)) >= 1e-10
-    subs, rhs = subs[regular], b_vec[combos[regular]]
-    if not len(subs):
+    if regular.all():
+        rhs = b_vec[combos]
+    elif regular.any():
+        subs, rhs = subs[regular], b_vec[combos[regular]]
+    else:
         return np.zeros((0, d))
     x = np.linalg.solve(subs, rhs[..., None])[..., 0]
-    feasible = np.all(x @ a_mat.T >= b_vec - 1e-9 * scale, axis=1)
+    scale = 1.0 + np.maximum.reduce(np.abs(b_vec))
+    feasible = np.logical_and.reduce(x @ a_mat.T >= b_vec - 1e-9 * scale, axis=1)
     return _dedupe_rows(x[feasible], tol=1e-8)
 
 
 def extreme_rays(a_mat: np.ndarray) -> np.ndarray:
-    """Extreme rays of the pointed recession cone ``{r : A r >= 0}``, unit rows ``(m, d)``."""
+    """
+    Extreme rays of the pointed recession cone ``{r : A r >= 0}``, unit rows ``(m, d)``.
+
+    ``a_mat`` is ``(k, d)`` with unit rows.
+    """
     k, d = a_mat.shape
     if k < d - 1:
         return np.zeros((0, d))
-    cand = _null_directions(a_mat[_combos(k, d - 1)])
-    cand = cand[np.any(cand != 0.0, axis=1)]
-    cand = np.vstack([cand, -cand])
-    rays = cand[np.all(cand @ a_mat.T >= -TOL, axis=1)]
-    return _dedupe_rows(rays)
+    return _dedupe_rows(_supporting(_subset_normals(a_mat), a_mat))
+
+
+def _facet_rows(a_mat: np.ndarray, b_vec: np.ndarray, vertices: np.ndarray,
+                rays: np.ndarray) -> np.ndarray:
+    """
+    Return which inequalities are facets of a pointed, non-empty polyhedron.
+
+    Row i is a facet when a vertex lies on its plane and the vertices and
+    rays on it span d - 1 dimensions: the differences of the vertices on it
+    from the first one on it, with the rays on it, have rank ``>= d - 1``
+    (singular values above 1e-8, as ``numpy.linalg.matrix_rank(..., tol=1e-8)``).
+    All the planes are tested in one batched SVD of these matrices padded
+    with zero rows (which do not change the singular values).
+
+    Parameters
+    ----------
+    a_mat : numpy.ndarray
+        ``(k, d)`` unit rows.
+    b_vec : numpy.ndarray
+        ``(k,)``.
+    vertices : numpy.ndarray
+        ``(v, d)``, ``v >= 1``.
+    rays : numpy.ndarray
+        ``(r, d)`` extreme rays of the recession cone.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k,)`` bool.
+
+    """
+    k, d = a_mat.shape
+    v, r = len(vertices), len(rays)
+    on_v = np.abs(vertices @ a_mat.T - b_vec) <= 1e-8 * (1.0 + np.abs(b_vec))     # (v, k)
+    has_v = np.logical_or.reduce(on_v, axis=0)
+    parts = []
+    if v > 1:     # with one vertex its difference from itself is a zero row
+        first = vertices[on_v.argmax(axis=0)]                                    # (k, d)
+        parts.append(np.where(on_v.T[:, :, None], vertices - first[:, None, :], 0.0))
+    if r:
+        on_r = np.abs(rays @ a_mat.T) <= 1e-8                                    # (r, k)
+        parts.append(np.where(on_r.T[:, :, None], rays, 0.0))
+    rows = (v - 1 if v > 1 else 0) + r
+    if rows < d:
+        parts.append(np.zeros((k, d - rows, d)))
+    span = np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]       # (k, n, d)
+    sv = np.linalg.svd(span, compute_uv=False)                                  # (k, d)
+    return has_v & (sv[:, d - 2] > 1e-8)
 
 
 @dataclass(frozen=True)
@@ -224,17 +371,17 @@ class ImpulseSet:
         if self.empty:
             return np.full(shape, np.inf), np.full(shape, -np.inf)
         ag = g @ self.A.T
-        scale = np.linalg.norm(g, axis=-1)[..., None]
-        pos = ag > TOL * scale
-        neg = ag < -TOL * scale
-        zero = ~(pos | neg)
+        tol = TOL * _row_norms(g)[..., None]
+        pos = ag > tol
+        neg = ag < -tol
         with np.errstate(divide='ignore', invalid='ignore'):
             ratio = self.b / ag
-        lower = np.where(pos, ratio, -np.inf).max(axis=-1)
+        lower = np.maximum(np.where(pos, ratio, -np.inf).max(axis=-1), 0.0)
         upper = np.where(neg, ratio, np.inf).min(axis=-1)
-        lower = np.maximum(lower, 0.0)
-        blocked = np.any(zero & (self.b > TOL * (1.0 + np.abs(self.b))), axis=-1)
-        bad = blocked | (lower > upper)
+        bad = lower > upper
+        blocking = self.b > TOL * (1.0 + np.abs(self.b))
+        if blocking.any():      # a facet with b > 0 that the ray runs parallel to
+            bad |= np.logical_or.reduce(~(pos | neg) & blocking, axis=-1)
         t_min = np.where(bad, np.inf, lower)
         t_max = np.where(bad, -np.inf, upper)
         return t_min, t_max
@@ -263,13 +410,15 @@ class ImpulseSet:
         a_mat = np.asarray(a_mat, dtype=float)
         b_vec = np.asarray(b_vec, dtype=float)
         d = a_mat.shape[1]
-        norms = np.linalg.norm(a_mat, axis=1)
-        zero = norms <= TOL * max(1.0, float(np.max(norms, initial=0.0)))
-        if np.any(b_vec[zero] > TOL):
-            return cls._empty(d)
-        a_mat = a_mat[~zero] / norms[~zero, None]
-        b_vec = b_vec[~zero] / norms[~zero]
-        rows = _dedupe_rows(np.hstack([a_mat, b_vec[:, None]]))
+        norms = _row_norms(a_mat)
+        zero = norms <= TOL * max(1.0, float(np.maximum.reduce(norms, initial=0.0)))
+        if zero.any():
+            if (b_vec[zero] > TOL).any():
+                return cls._empty(d)
+            a_mat, b_vec, norms = a_mat[~zero], b_vec[~zero], norms[~zero]
+        a_mat = a_mat / norms[:, None]
+        b_vec = b_vec / norms
+        rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1))
         a_mat, b_vec = rows[:, :d], rows[:, d]
         vertices = enumerate_vertices(a_mat, b_vec)
         rays = extreme_rays(a_mat)
@@ -282,16 +431,7 @@ class ImpulseSet:
             for arr in (a_mat, b_vec, vertices, rays):
                 arr.setflags(write=False)
             return cls(A=a_mat, b=b_vec, vertices=vertices, generators=rays, empty=False)
-        keep = []
-        for i in range(len(a_mat)):
-            on_v = vertices[np.abs(vertices @ a_mat[i] - b_vec[i]) <= 1e-8 * (
-                1.0 + np.abs(b_vec[i]))]
-            on_r = rays[np.abs(rays @ a_mat[i]) <= 1e-8] if len(rays) else rays
-            if len(on_v) == 0:
-                continue
-            span = np.vstack([on_v[1:] - on_v[0], on_r])
-            if len(span) and np.linalg.matrix_rank(span, tol=1e-8) >= d - 1:
-                keep.append(i)
+        keep = _facet_rows(a_mat, b_vec, vertices, rays)
         a_mat, b_vec = a_mat[keep], b_vec[keep]
         if cost is not None and len(vertices) > 1:
             energy = np.einsum('ij,jk,ik->i', vertices, cost, vertices)

@@ -344,6 +344,12 @@ class ArcLengthTable:
         starts = np.concatenate([[0.0], np.cumsum(cumulative[:, -1])])
         return cls(boundary=boundary, grid=grid, cumulative=cumulative, starts=starts)
 
+    @staticmethod
+    @functools.lru_cache(maxsize=16)
+    def cached(boundary: Boundary) -> 'ArcLengthTable':
+        """Return the table of ``boundary``, memoised on its value (tables are immutable)."""
+        return ArcLengthTable.build(boundary)
+
     @property
     def perimeter(self) -> float:
         """Return the total arc length [m]."""

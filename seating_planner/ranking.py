@@ -51,8 +51,10 @@ impulse is that magnitude times w.
 """
 
 from dataclasses import dataclass, field
+import functools
+import itertools
 import math
-from typing import List, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -78,6 +80,9 @@ WEIGHTS = (0.4, 0.3, 0.3)
 GRID_POINTS = 33
 #: A zero lower magnitude bound is floored at this fraction of the upper bound.
 MAGNITUDE_FLOOR = 1e-3
+
+#: What numpy.nan_to_num puts for -inf.
+_NEG_FINITE = -np.finfo(float).max
 
 
 @dataclass(frozen=True)
@@ -177,9 +182,10 @@ def score_push_point(angular_margin: npt.ArrayLike, magnitude_tolerance: npt.Arr
     mag = np.maximum(np.asarray(magnitude_tolerance, dtype=float), 0.0)
     pos = np.maximum(np.asarray(position_tolerance, dtype=float), 0.0)
     ref = POSITION_REF * float(perimeter)
-    return (WEIGHTS[0] * -np.expm1(-delta / ANGLE_REF)
-            + WEIGHTS[1] * -np.expm1(-mag / MAGNITUDE_REF)
-            + WEIGHTS[2] * -np.expm1(-pos / ref))
+    # w (1 - e^{-x / x_0}) as -w expm1(x / -x_0): the same values (IEEE signs are exact).
+    return (-WEIGHTS[0] * np.expm1(delta / -ANGLE_REF)
+            + -WEIGHTS[1] * np.expm1(mag / -MAGNITUDE_REF)
+            + -WEIGHTS[2] * np.expm1(pos / -ref))
 
 
 @dataclass
@@ -251,23 +257,26 @@ def _angular_margin(r: np.ndarray, normal: np.ndarray, target: ImpulseSet,
     fail, the margin is found by bisection with the ray test instead.
     """
     k = len(r)
-    theta_n = np.arctan2(normal[:, 1], normal[:, 0])
     if cone.whole:
         return np.full(k, 0.5 * np.pi)
     if cone.empty or len(cone.facets) == 0:
         return np.zeros(k)
-    base_c = np.stack([np.ones(k), np.zeros(k), -r[:, 1]], axis=1)        # (k, 3)
-    base_s = np.stack([np.zeros(k), np.ones(k), r[:, 0]], axis=1)
-    a = base_c @ cone.facets.T                                           # (k, f)
-    b = base_s @ cone.facets.T
+    theta_n = np.arctan2(normal[:, 1], normal[:, 0])
+    # The two bases of every point, (1, 0, -r_y) and (0, 1, r_x), in one matrix product.
+    base = np.zeros((2, k, 3))
+    base[0, :, 0] = 1.0
+    base[0, :, 2] = -r[:, 1]
+    base[1, :, 1] = 1.0
+    base[1, :, 2] = r[:, 0]
+    a, b = base @ cone.facets.T                                          # (k, f) each
     rho = np.hypot(a, b)
     phi = np.arctan2(b, a)
     dist = np.abs(np.mod(theta_n[:, None] - phi + np.pi, 2.0 * np.pi) - np.pi)
     bound = np.where(rho > 1e-12, 0.5 * np.pi - dist, 0.5 * np.pi)
     # Shrunk slightly, so that the ray test's own 1e-9 tolerance cannot reject it.
-    delta = np.clip(np.min(bound, axis=1) * (1.0 - 1e-6) - 1e-8, 0.0, 0.5 * np.pi)
+    delta = np.clip(np.minimum.reduce(bound, axis=1) * (1.0 - 1e-6) - 1e-8, 0.0, 0.5 * np.pi)
     ok = _edges_pass(r, normal, delta, target)
-    if not np.all(ok):
+    if not ok.all():
         bad = np.flatnonzero(~ok)
         lo = np.zeros(len(bad))
         hi = delta[bad]
@@ -284,20 +293,80 @@ def _edge_rays(r: np.ndarray, normal: np.ndarray, delta: np.ndarray) -> np.ndarr
     r"""Wrench rays of the directions at :math:`\pm\delta` from the normals, ``(k, 2, 3)``."""
     c, s = np.cos(delta), np.sin(delta)
     nx, ny = normal[:, 0], normal[:, 1]
-    d = np.stack([np.stack([c * nx + s * ny, -s * nx + c * ny], axis=1),
-                  np.stack([c * nx - s * ny, s * nx + c * ny], axis=1)], axis=1)
-    return np.concatenate([d, cross2(r[:, None, :], d)[..., None]], axis=2)
+    out = np.empty((len(delta), 2, 3))
+    out[:, 0, 0] = c * nx + s * ny
+    out[:, 0, 1] = -s * nx + c * ny
+    out[:, 1, 0] = c * nx - s * ny
+    out[:, 1, 1] = s * nx + c * ny
+    # r x d, as geometry.cross2: r_x d_y - r_y d_x.
+    out[:, :, 2] = r[:, None, 0] * out[:, :, 1] - r[:, None, 1] * out[:, :, 0]
+    return out
 
 
 def _edges_pass(r: np.ndarray, normal: np.ndarray, delta: np.ndarray,
                 target: ImpulseSet) -> np.ndarray:
     t_min, t_max = target.ray_intervals(_edge_rays(r, normal, delta))
-    return np.all(t_min <= t_max, axis=1)
+    return np.logical_and.reduce(t_min <= t_max, axis=1)
+
+
+@functools.lru_cache(maxsize=8)
+def _grid(points: int) -> np.ndarray:
+    """Return the read-only ``numpy.linspace(0, 1, points)``."""
+    u = np.linspace(0.0, 1.0, points)
+    u.setflags(write=False)
+    return u
+
+
+def _candidates(runs: List[_Run], table: ArcLengthTable) -> Tuple[np.ndarray, ...]:
+    r"""
+    Return the candidate points of all runs, :data:`GRID_POINTS` per run in run order.
+
+    In each run of length L the candidates are at the arc lengths
+    :math:`\ell = u L`, u evenly spaced in [0, 1]; each lies on the piece of
+    the run whose cumulative start is the last one at or below it.
+
+    Returns
+    -------
+    run_id, seg : numpy.ndarray
+        ``(m,)`` int run and segment of each candidate.
+    t0, t1 : numpy.ndarray
+        ``(m,)`` parameters of its piece.
+    tau : numpy.ndarray
+        ``(m,)`` its parameter (:meth:`ArcLengthTable.locate`).
+    ell : numpy.ndarray
+        ``(m,)`` its arc length from the start of the run.
+
+    """
+    u = _grid(GRID_POINTS)
+    pieces, local, start = [], [], []
+    offset = 0
+    for run in runs:
+        count = len(run.lengths)
+        cum = np.array([0.0, *itertools.accumulate(run.lengths)])   # as numpy.cumsum
+        ell = u * cum[-1]
+        which = np.clip(np.searchsorted(cum, ell, side='right') - 1, 0, count - 1)
+        below = cum[which]
+        pieces.append(which + offset)
+        local.append(ell - below)
+        start.append(below)
+        offset += count
+    if len(runs) == 1:
+        piece, local_ell, start_ell = pieces[0], local[0], start[0]
+    else:
+        piece, local_ell, start_ell = (np.concatenate(x) for x in (pieces, local, start))
+    seg = np.array([i for run in runs for i in run.segments])[piece]
+    t0 = np.array([t for run in runs for t in run.tau0])[piece]
+    t1 = np.array([t for run in runs for t in run.tau1])[piece]
+    run_id = np.repeat(np.arange(len(runs)), GRID_POINTS)
+    tau = table.locate(seg, t0, t1, local_ell)
+    ell = start_ell + table.within(seg, tau) - table.within(seg, t0)
+    return run_id, seg, t0, t1, tau, ell
 
 
 def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet,
                      region: PushRegionResult, pusher_friction: float,
-                     max_points: int) -> Tuple[PushPoint, ...]:
+                     max_points: int, *, cone: Optional[TargetCone] = None,
+                     table: Optional[ArcLengthTable] = None) -> Tuple[PushPoint, ...]:
     r"""
     Return the best push points of the *in* part of a classified boundary, best first.
 
@@ -325,11 +394,22 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
         Pusher friction the region was computed with.
     max_points : int
         At most this many points (>= 1).
+    cone : TargetCone, optional
+        ``push_region.target_cone(target)`` when the caller already has it
+        (computed here otherwise).
+    table : ArcLengthTable, optional
+        ``ArcLengthTable.build(boundary)`` when the caller already has it
+        (built here otherwise).
 
     Returns
     -------
     tuple of PushPoint
         Sorted by decreasing score; empty when no piece is *in*.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad ``max_points`` or friction, or a ``table`` built for another boundary.
 
     """
     if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) \
@@ -339,96 +419,102 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     mu = float(pusher_friction)
     if not math.isfinite(mu) or mu < 0:
         raise InvalidInputError(f'must be finite and >= 0, got {mu}', field='pusher.friction')
+    if table is not None and table.boundary != boundary:
+        raise InvalidInputError('the arc-length table was built for another boundary',
+                                field='table')
     if target.empty:
         return ()
     runs = _runs(region, boundary.n_segments)
     if not runs:
         return ()
-    table = ArcLengthTable.build(boundary)
+    if table is None:
+        table = ArcLengthTable.build(boundary)
     perimeter = table.perimeter
-    u = np.linspace(0.0, 1.0, GRID_POINTS)
-    cand_run, cand_seg, cand_t0, cand_t1, cand_local, cand_ell = [], [], [], [], [], []
-    for index, run in enumerate(runs):
-        cum = np.concatenate([[0.0], np.cumsum(run.lengths)])
-        ell = u * cum[-1]
-        which = np.clip(np.searchsorted(cum, ell, side='right') - 1, 0, len(run.lengths) - 1)
-        cand_run.append(np.full(len(u), index))
-        cand_seg.append(np.asarray(run.segments)[which])
-        cand_t0.append(np.asarray(run.tau0)[which])
-        cand_t1.append(np.asarray(run.tau1)[which])
-        cand_local.append(ell - cum[which])
-        cand_ell.append(cum[which])
-    run_id = np.concatenate(cand_run)
-    seg = np.concatenate(cand_seg)
-    t0 = np.concatenate(cand_t0)
-    t1 = np.concatenate(cand_t1)
-    tau = table.locate(seg, t0, t1, np.concatenate(cand_local))
-    ell = np.concatenate(cand_ell) + table.within(seg, tau) - table.within(seg, t0)
-    run_len = np.array([run.length for run in runs])[run_id]
+    run_id, seg, t0, t1, tau, ell = _candidates(runs, table)
+    run_lengths = np.array([run.length for run in runs])
+    run_len = run_lengths[run_id]
     closed = np.array([run.closed for run in runs])[run_id]
-    pos_tol = np.where(closed, perimeter, 2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0,
-                                                        None))
+    pos_tol = np.where(closed, perimeter,
+                       2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
     r, normal = contact_frames(boundary, pose, seg, tau)
-    w = np.concatenate([normal, cross2(r, normal)[:, None]], axis=1)
+    w = np.empty((len(r), 3))
+    w[:, :2] = normal
+    w[:, 2] = cross2(r, normal)
     t_min, t_max = target.ray_intervals(w)
-    cone = target_cone(target)
+    if cone is None:
+        cone = target_cone(target)
     delta = _angular_margin(r, normal, target, cone)
-    usable = (np.all(np.isfinite(normal), axis=1) & (t_min <= t_max)
+    usable = (np.logical_and.reduce(np.isfinite(normal), axis=1) & (t_min <= t_max)
               & (delta >= math.atan(mu) - 1e-9))
     floor = np.where(t_min > 0, t_min, MAGNITUDE_FLOOR * t_max)
+    half_line = np.isinf(t_max)
     with np.errstate(divide='ignore', invalid='ignore'):
-        mag_tol = np.where(np.isinf(t_max), np.inf, np.log(t_max / floor))
-    mag_tol = np.where(usable, np.nan_to_num(mag_tol, nan=0.0, posinf=np.inf), 0.0)
+        mag_tol = np.where(half_line, np.inf, np.log(t_max / floor))
+    # numpy.nan_to_num(mag_tol, nan=0.0, posinf=np.inf) on the usable points, 0 elsewhere.
+    mag_tol = np.where(usable & ~np.isnan(mag_tol), np.maximum(mag_tol, _NEG_FINITE), 0.0)
     score = np.where(usable, score_push_point(delta, mag_tol, pos_tol, perimeter), -np.inf)
-    chosen = _select(run_id, score, ell, np.array([run.length for run in runs]),
-                     int(max_points))
-    apex = target.apex
-    apex_norm = 0.0 if apex is None else float(np.linalg.norm(apex))
+    chosen = np.array(_select(run_id, score, ell, run_lengths, int(max_points)), dtype=int)
+    if not len(chosen):
+        return ()
+    # The recommended magnitudes: sqrt(floor t_max) for an interval, 2 t_min for a half line
+    # from t_min > 0, the apex norm (or 1) over |w| for a half line from 0.
+    lo, hi = t_min[chosen], t_max[chosen]
+    with np.errstate(invalid='ignore', over='ignore'):
+        mag = np.where(half_line[chosen], 2.0 * lo, np.sqrt(floor[chosen] * hi))
+    from_zero = np.flatnonzero(half_line[chosen] & ~(lo > 0))
+    if len(from_zero):
+        apex = target.apex
+        apex_norm = 0.0 if apex is None else float(np.linalg.norm(apex))
+        for j in from_zero:
+            mag[j] = (apex_norm if apex_norm > 0 else 1.0) / float(np.linalg.norm(w[chosen[j]]))
+    impulses = mag[:, None] * w[chosen]
     _, trans = pose_matrix(pose)
-    points = []
-    for i in chosen:
-        if np.isinf(t_max[i]):
-            mag = 2.0 * t_min[i] if t_min[i] > 0 else (
-                apex_norm if apex_norm > 0 else 1.0) / float(np.linalg.norm(w[i]))
-        else:
-            mag = math.sqrt(float(floor[i]) * float(t_max[i]))
-        impulse = mag * w[i]
-        position = r[i] + trans
-        for arr in (impulse, position):
-            arr.setflags(write=False)
-        direction = normal[i].copy()
-        direction.setflags(write=False)
-        points.append(PushPoint(
-            position=position, direction=direction, segment=int(seg[i]), tau=float(tau[i]),
-            min_impulse=float(t_min[i]), max_impulse=float(t_max[i]), impulse=impulse,
-            angular_margin=float(delta[i]), magnitude_tolerance=float(mag_tol[i]),
-            position_tolerance=float(pos_tol[i]), score=float(score[i])))
-    return tuple(points)
+    positions = r[chosen] + trans
+    directions = normal[chosen]
+    for arr in (impulses, positions, directions):
+        arr.setflags(write=False)
+    return tuple(
+        PushPoint(position=positions[j], direction=directions[j], segment=sg, tau=ta,
+                  min_impulse=tn, max_impulse=tx, impulse=impulses[j], angular_margin=dl,
+                  magnitude_tolerance=mt, position_tolerance=pt, score=sc)
+        for j, (sg, ta, tn, tx, dl, mt, pt, sc) in enumerate(zip(
+            seg[chosen].tolist(), tau[chosen].tolist(), lo.tolist(), hi.tolist(),
+            delta[chosen].tolist(), mag_tol[chosen].tolist(), pos_tol[chosen].tolist(),
+            score[chosen].tolist())))
 
 
 def _select(run_id: np.ndarray, score: np.ndarray, ell: np.ndarray, run_lengths: np.ndarray,
             max_points: int) -> List[int]:
     """Return the chosen candidates by decreasing score (see :func:`rank_push_points`)."""
     order = np.lexsort((run_id, -score))            # by score, then run (deterministic)
-    order = order[np.isfinite(score[order])]
+    order = order[np.isfinite(score[order])].tolist()
+    runs = run_id.tolist()
+    ells = ell.tolist()
+    scores = score.tolist()
     chosen: List[int] = []
     seen = set()
     for i in order:                                  # the best candidate of each run
-        if run_id[i] not in seen:
-            seen.add(run_id[i])
-            chosen.append(int(i))
+        if runs[i] not in seen:
+            seen.add(runs[i])
+            chosen.append(i)
     chosen = chosen[:max_points]
-    separation = np.maximum(3.0 * run_lengths / (GRID_POINTS - 1),
-                            run_lengths / (max_points + 1))
-    taken = {int(run_id[i]): [float(ell[i])] for i in chosen}
+    separation = (np.maximum(3.0 * run_lengths / (GRID_POINTS - 1),
+                             run_lengths / (max_points + 1)) * (1.0 - 1e-9)).tolist()
+    taken = {runs[i]: [ells[i]] for i in chosen}
+    picked = set(chosen)
     for i in order:
         if len(chosen) >= max_points:
             break
-        run = int(run_id[i])
-        if int(i) in chosen or run not in taken:
+        run = runs[i]
+        if i in picked or run not in taken:
             continue
-        if all(abs(float(ell[i]) - e) >= separation[run] * (1.0 - 1e-9) for e in taken[run]):
-            chosen.append(int(i))
-            taken[run].append(float(ell[i]))
-    chosen.sort(key=lambda i: (-score[i], int(run_id[i]), float(ell[i])))
+        gap, here, others = separation[run], ells[i], taken[run]
+        for e in others:
+            if not abs(here - e) >= gap:
+                break
+        else:
+            chosen.append(i)
+            picked.add(i)
+            others.append(here)
+    chosen.sort(key=lambda i: (-scores[i], runs[i], ells[i]))
     return chosen

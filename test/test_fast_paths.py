@@ -1,0 +1,317 @@
+"""
+The vectorised hot paths agree with straightforward reference implementations.
+
+``ImpulseSet.from_h`` (batched facet test, pair normals by one gather) and the
+pieces of ``rank_push_points`` (candidate assembly, selection, the optional
+prebuilt target cone and arc-length table) are compared with the plain
+per-row / per-candidate code they replaced, on seeded random inputs that
+include unbounded, empty, flat, redundant, duplicate and zero-row cases.
+"""
+
+import functools
+import itertools
+
+import numpy as np
+from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
+import pytest
+from scipy.optimize import linprog
+from seating_planner.errors import DegenerateFixtureError, InvalidInputError
+from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
+from seating_planner.push_region import ArcLengthTable, compute_push_region, target_cone
+from seating_planner.ranking import _candidates, _runs, _select, GRID_POINTS, rank_push_points
+from seating_planner.seating_set import compute_seating_set
+
+# ----------------------------------------------------------------------------------------------
+# Reference implementations (one row, one subset, one candidate at a time)
+# ----------------------------------------------------------------------------------------------
+
+
+def _ref_dedupe(rows, tol=1e-9):
+    rows = np.asarray(rows, dtype=float)
+    if len(rows) < 2:
+        return rows
+    scale = np.maximum(1.0, np.max(np.abs(rows), axis=1))
+    close = np.max(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2) <= tol * scale[None, :]
+    return rows[~np.tril(close, k=-1).any(axis=1)]
+
+
+def _ref_normals(rows):
+    """Return the unit normals of the independent (d-1)-subsets of rows, in lexicographic order."""
+    k, d = rows.shape
+    out = []
+    for subset in itertools.combinations(range(k), d - 1):
+        sub = rows[list(subset)]
+        n = np.cross(sub[0], sub[1]) if d == 3 else np.array([-sub[0, 1], sub[0, 0]])
+        norm = np.linalg.norm(n)
+        if norm > TOL * max(float(np.prod(np.linalg.norm(sub, axis=1))), 1e-300):
+            out.append(n / norm)
+    return np.array(out).reshape(-1, d)
+
+
+def _ref_supporting(cand, rows):
+    both = np.vstack([cand, -cand])
+    return both[np.all(both @ rows.T >= -TOL, axis=1)]
+
+
+def _ref_cone_facets(generators):
+    gens = np.asarray(generators, dtype=float)
+    gens = gens / np.linalg.norm(gens, axis=1)[:, None]
+    if np.linalg.matrix_rank(gens, tol=1e-9) < gens.shape[1]:
+        raise DegenerateFixtureError('not full-dimensional')
+    normals = _ref_supporting(_ref_normals(gens), gens)
+    if not len(normals):
+        raise DegenerateFixtureError('no facet')
+    return _ref_dedupe(normals)
+
+
+def _ref_from_h(a_mat, b_vec, cost=None):
+    """Return ``(A, b, vertices, generators)``, or None when empty."""
+    a_mat = np.asarray(a_mat, dtype=float)
+    b_vec = np.asarray(b_vec, dtype=float)
+    k0, d = a_mat.shape
+    norms = np.linalg.norm(a_mat, axis=1)
+    zero = norms <= TOL * max(1.0, float(np.max(norms, initial=0.0)))
+    if np.any(b_vec[zero] > TOL):
+        return None
+    rows = _ref_dedupe(np.hstack([a_mat[~zero] / norms[~zero, None],
+                                  (b_vec[~zero] / norms[~zero])[:, None]]))
+    a_mat, b_vec = rows[:, :d], rows[:, d]
+    k = len(a_mat)
+    vertices = np.zeros((0, d))
+    if k >= d:
+        scale = 1.0 + np.max(np.abs(b_vec))
+        found = []
+        for subset in itertools.combinations(range(k), d):
+            sub = a_mat[list(subset)]
+            if abs(np.linalg.det(sub)) >= 1e-10:
+                x = np.linalg.solve(sub, b_vec[list(subset)])
+                if np.all(a_mat @ x >= b_vec - 1e-9 * scale):
+                    found.append(x)
+        vertices = _ref_dedupe(np.array(found).reshape(-1, d), tol=1e-8)
+    rays = np.zeros((0, d)) if k < d - 1 else _ref_dedupe(
+        _ref_supporting(_ref_normals(a_mat), a_mat))
+    if len(vertices) == 0:
+        lp = linprog(np.zeros(d), A_ub=-a_mat, b_ub=-b_vec, bounds=[(None, None)] * d,
+                     method='highs')
+        return None if lp.status != 0 else (a_mat, b_vec, vertices, rays)
+    keep = []
+    for i in range(k):
+        on_v = vertices[np.abs(vertices @ a_mat[i] - b_vec[i]) <= 1e-8 * (1.0 + abs(b_vec[i]))]
+        on_r = rays[np.abs(rays @ a_mat[i]) <= 1e-8]
+        span = np.vstack([on_v[1:] - on_v[0], on_r]) if len(on_v) else np.zeros((0, d))
+        if len(span) and np.linalg.matrix_rank(span, tol=1e-8) >= d - 1:
+            keep.append(i)
+    if cost is not None and len(vertices) > 1:
+        energy = np.einsum('ij,jk,ik->i', vertices, cost, vertices)
+        vertices = vertices[np.argsort(energy, kind='stable')]
+    return a_mat[keep], b_vec[keep], vertices, rays
+
+
+def _random_h(rng, kind, d):
+    """Return ``(A, b)`` of one of the awkward kinds of H-representation."""
+    k = int(rng.integers(1, 9))
+    if kind == 'bounded':
+        return rng.normal(size=(k + d + 1, d)), -rng.uniform(0.1, 1.0, k + d + 1)
+    if kind == 'cone':
+        return rng.normal(size=(k, d)) + np.eye(d)[-1] * 2.0, 0.3 * rng.normal(size=k)
+    if kind == 'empty':
+        n = rng.normal(size=d)
+        return (np.vstack([n, -n, rng.normal(size=(k, d))]),
+                np.concatenate([[1.0, 1.0], -rng.uniform(0.1, 1.0, k)]))
+    if kind == 'integer':   # many planes through one point, parallel and repeated rows
+        a = rng.integers(-2, 3, size=(k + 3, d)).astype(float)
+        return a, rng.integers(-2, 2, size=len(a)).astype(float)
+    if kind == 'redundant':
+        a = rng.normal(size=(k + d, d))
+        b = -rng.uniform(0.1, 1.0, len(a))
+        return np.vstack([a, a[:2] * 3.0, a[:1] * 0.5]), np.concatenate([b, 3.0 * b[:2], [-9.0]])
+    if kind == 'zero_rows':
+        return (np.vstack([rng.normal(size=(k + d, d)), np.zeros((2, d))]),
+                np.concatenate([-rng.uniform(0.1, 1.0, k + d), [-0.5, rng.choice([0.0, 1.0])]]))
+    if kind == 'slab':      # contains a line: no vertex
+        n = rng.normal(size=d)
+        return np.vstack([n, -n]), np.array([-1.0, -1.0])
+    if kind == 'flat':      # an equality pair: lower-dimensional
+        n = rng.normal(size=d)
+        return (np.vstack([n, -n, rng.normal(size=(k + d, d))]),
+                np.concatenate([[0.3, -0.3], -rng.uniform(0.1, 1.0, k + d)]))
+    # 'stack': a translated cone and a cone at the origin, as ImpulseSet.intersect makes
+    first = ImpulseSet.translated_cone(rng.normal(size=d), rng.normal(size=(d, d)) + np.eye(d)[-1])
+    second = ImpulseSet.translated_cone(np.zeros(d), np.eye(d) + 0.3 * rng.normal(size=(d, d)))
+    return np.vstack([first.A, second.A]), np.concatenate([first.b, second.b])
+
+
+KINDS = ('bounded', 'cone', 'empty', 'integer', 'redundant', 'zero_rows', 'slab', 'flat',
+         'stack')
+
+
+def _close(got, want):
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------------------------
+# Polyhedra
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('d', [3, 2])
+@pytest.mark.parametrize('kind', KINDS)
+def test_from_h_matches_the_per_row_reference(kind, d):
+    rng = np.random.default_rng(sum(map(ord, kind)) + d)
+    for trial in range(25):
+        a_mat, b_vec = _random_h(rng, kind, d)
+        q = rng.normal(size=(d, d))
+        cost = q @ q.T + 0.1 * np.eye(d) if trial % 2 else None
+        got = ImpulseSet.from_h(a_mat, b_vec, cost=cost)
+        want = _ref_from_h(a_mat, b_vec, cost=cost)
+        assert got.empty == (want is None)
+        if want is None:
+            continue
+        for arr, ref in zip((got.A, got.b, got.vertices, got.generators), want):
+            _close(arr, ref)
+            assert not arr.flags.writeable
+
+
+def test_cone_facets_match_the_reference():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        d = 3 if rng.random() < 0.8 else 2
+        gens = rng.normal(size=(int(rng.integers(d, d + 6)), d))
+        if rng.random() < 0.5:
+            gens[:, -1] = np.abs(gens[:, -1]) + 0.2
+        if rng.random() < 0.2:
+            gens = np.vstack([gens, 2.0 * gens[:2]])
+        try:
+            want = _ref_cone_facets(gens)
+        except DegenerateFixtureError:
+            with pytest.raises(DegenerateFixtureError):
+                cone_facets(gens)
+            continue
+        _close(cone_facets(gens), want)
+
+
+def test_ray_intervals_match_the_definition():
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        s = ImpulseSet.from_h(*_random_h(rng, 'stack', 3))
+        if s.empty:
+            continue
+        g = rng.normal(size=(30, 3))
+        g[0] = 0.0
+        t_min, t_max = s.ray_intervals(g)
+        for gi, lo, hi in zip(g, t_min, t_max):
+            ag = s.A @ gi
+            tol = TOL * np.linalg.norm(gi)
+            lower = max([0.0] + [bk / a for a, bk in zip(ag, s.b) if a > tol])
+            upper = min([np.inf] + [bk / a for a, bk in zip(ag, s.b) if a < -tol])
+            blocked = any(abs(a) <= tol and bk > TOL * (1.0 + abs(bk)) for a, bk in zip(ag, s.b))
+            if blocked or lower > upper:
+                assert lo == np.inf and hi == -np.inf
+            else:
+                assert lo == pytest.approx(lower, rel=1e-12, abs=1e-15)
+                assert hi == pytest.approx(upper, rel=1e-12, abs=1e-15)
+
+
+# ----------------------------------------------------------------------------------------------
+# Ranking
+# ----------------------------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=None)
+def _case(name):
+    problem = {'rectangle': example2_fixel_problem, 'egg': egg_fixel_problem,
+               'l_bracket': l_bracket_fixel_problem}[name]()
+    target = compute_seating_set(problem).seating_set
+    part = problem.part
+    region = compute_push_region(part.boundary, part.pose, target, 0.1, 0.01)
+    return part, target, region
+
+
+def _ref_candidates(runs, table):
+    u = np.linspace(0.0, 1.0, GRID_POINTS)
+    parts = []
+    for index, run in enumerate(runs):
+        cum = np.concatenate([[0.0], np.cumsum(run.lengths)])
+        ell = u * cum[-1]
+        which = np.clip(np.searchsorted(cum, ell, side='right') - 1, 0, len(run.lengths) - 1)
+        parts.append((np.full(len(u), index), np.asarray(run.segments)[which],
+                      np.asarray(run.tau0)[which], np.asarray(run.tau1)[which],
+                      ell - cum[which], cum[which]))
+    run_id, seg, t0, t1, local, start = (np.concatenate(x) for x in zip(*parts))
+    tau = table.locate(seg, t0, t1, local)
+    return run_id, seg, t0, t1, tau, start + table.within(seg, tau) - table.within(seg, t0)
+
+
+def _ref_select(run_id, score, ell, run_lengths, max_points):
+    order = np.lexsort((run_id, -score))
+    order = order[np.isfinite(score[order])]
+    chosen, seen = [], set()
+    for i in order:
+        if run_id[i] not in seen:
+            seen.add(run_id[i])
+            chosen.append(int(i))
+    chosen = chosen[:max_points]
+    separation = np.maximum(3.0 * run_lengths / (GRID_POINTS - 1), run_lengths / (max_points + 1))
+    taken = {int(run_id[i]): [float(ell[i])] for i in chosen}
+    for i in order:
+        if len(chosen) >= max_points:
+            break
+        run = int(run_id[i])
+        if int(i) in chosen or run not in taken:
+            continue
+        if all(abs(float(ell[i]) - e) >= separation[run] * (1.0 - 1e-9) for e in taken[run]):
+            chosen.append(int(i))
+            taken[run].append(float(ell[i]))
+    chosen.sort(key=lambda i: (-score[i], int(run_id[i]), float(ell[i])))
+    return chosen
+
+
+@pytest.mark.parametrize('name', ['rectangle', 'egg', 'l_bracket'])
+def test_candidates_match_the_per_run_loop(name):
+    part, _, region = _case(name)
+    table = ArcLengthTable.build(part.boundary)
+    runs = _runs(region, part.boundary.n_segments)
+    assert runs
+    for got, want in zip(_candidates(runs, table), _ref_candidates(runs, table)):
+        assert got.dtype.kind == want.dtype.kind
+        assert np.array_equal(got, want)
+
+
+def test_select_matches_the_reference():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        n_runs = int(rng.integers(1, 5))
+        run_id = np.repeat(np.arange(n_runs), GRID_POINTS)
+        lengths = rng.uniform(0.05, 2.0, n_runs)
+        ell = np.tile(np.linspace(0.0, 1.0, GRID_POINTS), n_runs) * lengths[run_id]
+        score = rng.choice([0.2, 0.5, 0.9, 1.0], size=len(run_id)) if rng.random() < 0.3 \
+            else rng.random(len(run_id))
+        score[rng.random(len(run_id)) < 0.2] = -np.inf
+        max_points = int(rng.integers(1, 15))
+        assert _select(run_id, score, ell, lengths, max_points) == \
+            _ref_select(run_id, score, ell, lengths, max_points)
+
+
+@pytest.mark.parametrize('name', ['rectangle', 'egg', 'l_bracket'])
+def test_prebuilt_cone_and_table_give_the_same_points(name):
+    part, target, region = _case(name)
+    plain = rank_push_points(part.boundary, part.pose, target, region, 0.1, 10)
+    given = rank_push_points(part.boundary, part.pose, target, region, 0.1, 10,
+                             cone=target_cone(target), table=ArcLengthTable.build(part.boundary))
+    assert plain and len(plain) == len(given)
+    for p, q in zip(plain, given):
+        for key, value in vars(p).items():
+            other = getattr(q, key)
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(value, other, equal_nan=True)
+            else:
+                assert value == other or (value != value and other != other)
+        for arr in (q.position, q.direction, q.impulse):
+            assert not arr.flags.writeable
+
+
+def test_table_of_another_boundary_is_refused():
+    part, target, region = _case('rectangle')
+    other = _case('egg')[0].boundary
+    with pytest.raises(InvalidInputError, match='another boundary'):
+        rank_push_points(part.boundary, part.pose, target, region, 0.1, 10,
+                         table=ArcLengthTable.build(other))
