@@ -29,8 +29,7 @@ import numpy as np
 from seating_planner.model import build_model, DiscreteModel, Problem
 from seating_planner.multistep import fixels_from_problem, simulate_pushes
 from seating_planner.nonuniqueness import certain_intervals, certain_range, classify_impulse
-from seating_planner.push_region import (
-    ArcLengthTable, compute_push_region, PushRegionResult, target_cone)
+from seating_planner.push_region import compute_push_region, PushRegionResult, target_cone
 from seating_planner.ranking import PushPoint, rank_push_points
 from seating_planner.scenario import check_limits, Scenario
 from seating_planner.seating_set import (
@@ -151,8 +150,7 @@ class Planner:
             reached = region.budget_reached
             t_region = time.perf_counter()
             points = rank_push_points(part.boundary, part.pose, target, region, friction,
-                                      config.max_push_points, cone=cone,
-                                      table=ArcLengthTable.cached(part.boundary))
+                                      config.max_push_points, cone=cone)
             t_rank = time.perf_counter()
             timings.update(push_region=t_region - t_effort, ranking=t_rank - t_region)
             if config.check_certainty and points:

@@ -63,7 +63,7 @@ from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import Boundary, cross2, pose_matrix
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
-    ArcLengthTable, contact_frames, PushRegionResult, target_cone, TargetCone)
+    ArcLengthTable, PushRegionResult, target_cone, TargetCone)
 
 __all__ = ['PushPoint', 'rank_push_points', 'score_push_point', 'ANGLE_REF',
            'MAGNITUDE_REF', 'POSITION_REF', 'WEIGHTS', 'GRID_POINTS', 'MAGNITUDE_FLOOR']
@@ -363,10 +363,53 @@ def _candidates(runs: List[_Run], table: ArcLengthTable) -> Tuple[np.ndarray, ..
     return run_id, seg, t0, t1, tau, ell
 
 
+@functools.lru_cache(maxsize=16)
+def _pose_free_candidates(boundary: Boundary, pieces: tuple
+                          ) -> Optional[Tuple[np.ndarray, ...]]:
+    """
+    Return the candidates of a partition and everything about them that ignores the pose.
+
+    Memoised on the boundary and the partition (region pieces are immutable
+    and hashable), so a plan whose push region was warm-started (the same
+    pieces) does not place its candidates again; the values are the same
+    either way (the arc-length table is :meth:`ArcLengthTable.cached`).
+
+    Returns
+    -------
+    tuple or None
+        ``(run_id, seg, tau, ell, run_lengths, pos_tol, r, normal)``, read-only
+        (``r`` and ``normal`` ``(m, 2)`` in the part frame), or None without runs.
+
+    """
+    runs = _runs(_Partition(pieces), boundary.n_segments)
+    if not runs:
+        return None
+    table = ArcLengthTable.cached(boundary)
+    run_id, seg, _, _, tau, ell = _candidates(runs, table)
+    run_lengths = np.array([run.length for run in runs])
+    run_len = run_lengths[run_id]
+    closed = np.array([run.closed for run in runs])[run_id]
+    pos_tol = np.where(closed, table.perimeter,
+                       2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
+    r_part = boundary.evaluate(seg, tau)
+    n_part = boundary.inward_normal(seg, tau)
+    out = (run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part)
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+class _Partition:
+    """The ``pieces`` attribute of a region, for :func:`_runs`."""
+
+    def __init__(self, pieces: tuple) -> None:
+        self.pieces = pieces
+
+
 def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet,
                      region: PushRegionResult, pusher_friction: float,
-                     max_points: int, *, cone: Optional[TargetCone] = None,
-                     table: Optional[ArcLengthTable] = None) -> Tuple[PushPoint, ...]:
+                     max_points: int, *, cone: Optional[TargetCone] = None
+                     ) -> Tuple[PushPoint, ...]:
     r"""
     Return the best push points of the *in* part of a classified boundary, best first.
 
@@ -397,9 +440,6 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     cone : TargetCone, optional
         ``push_region.target_cone(target)`` when the caller already has it
         (computed here otherwise).
-    table : ArcLengthTable, optional
-        ``ArcLengthTable.build(boundary)`` when the caller already has it
-        (built here otherwise).
 
     Returns
     -------
@@ -409,7 +449,7 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     Raises
     ------
     InvalidInputError
-        Bad ``max_points`` or friction, or a ``table`` built for another boundary.
+        Bad ``max_points`` or friction.
 
     """
     if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) \
@@ -419,24 +459,15 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     mu = float(pusher_friction)
     if not math.isfinite(mu) or mu < 0:
         raise InvalidInputError(f'must be finite and >= 0, got {mu}', field='pusher.friction')
-    if table is not None and table.boundary != boundary:
-        raise InvalidInputError('the arc-length table was built for another boundary',
-                                field='table')
     if target.empty:
         return ()
-    runs = _runs(region, boundary.n_segments)
-    if not runs:
+    found = _pose_free_candidates(boundary, region.pieces)
+    if found is None:
         return ()
-    if table is None:
-        table = ArcLengthTable.build(boundary)
-    perimeter = table.perimeter
-    run_id, seg, t0, t1, tau, ell = _candidates(runs, table)
-    run_lengths = np.array([run.length for run in runs])
-    run_len = run_lengths[run_id]
-    closed = np.array([run.closed for run in runs])[run_id]
-    pos_tol = np.where(closed, perimeter,
-                       2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
-    r, normal = contact_frames(boundary, pose, seg, tau)
+    run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part = found
+    perimeter = ArcLengthTable.cached(boundary).perimeter
+    rot, _ = pose_matrix(pose)
+    r, normal = r_part @ rot.T, n_part @ rot.T          # as contact_frames
     w = np.empty((len(r), 3))
     w[:, :2] = normal
     w[:, 2] = cross2(r, normal)

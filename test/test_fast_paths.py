@@ -15,7 +15,7 @@ import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
 import pytest
 from scipy.optimize import linprog
-from seating_planner.errors import DegenerateFixtureError, InvalidInputError
+from seating_planner.errors import DegenerateFixtureError
 from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
 from seating_planner.push_region import ArcLengthTable, compute_push_region, target_cone
 from seating_planner.ranking import _candidates, _runs, _select, GRID_POINTS, rank_push_points
@@ -292,11 +292,14 @@ def test_select_matches_the_reference():
 
 
 @pytest.mark.parametrize('name', ['rectangle', 'egg', 'l_bracket'])
-def test_prebuilt_cone_and_table_give_the_same_points(name):
+def test_prebuilt_cone_and_memoised_candidates_give_the_same_points(name):
+    from seating_planner import ranking
     part, target, region = _case(name)
+    ranking._pose_free_candidates.cache_clear()
     plain = rank_push_points(part.boundary, part.pose, target, region, 0.1, 10)
     given = rank_push_points(part.boundary, part.pose, target, region, 0.1, 10,
-                             cone=target_cone(target), table=ArcLengthTable.build(part.boundary))
+                             cone=target_cone(target))      # candidates from the memo
+    assert ranking._pose_free_candidates.cache_info().hits >= 1
     assert plain and len(plain) == len(given)
     for p, q in zip(plain, given):
         for key, value in vars(p).items():
@@ -307,11 +310,3 @@ def test_prebuilt_cone_and_table_give_the_same_points(name):
                 assert value == other or (value != value and other != other)
         for arr in (q.position, q.direction, q.impulse):
             assert not arr.flags.writeable
-
-
-def test_table_of_another_boundary_is_refused():
-    part, target, region = _case('rectangle')
-    other = _case('egg')[0].boundary
-    with pytest.raises(InvalidInputError, match='another boundary'):
-        rank_push_points(part.boundary, part.pose, target, region, 0.1, 10,
-                         table=ArcLengthTable.build(other))
