@@ -91,12 +91,17 @@ class Planner:
     ----------
     logger : object, optional
         Receives ``debug(msg)`` calls with per-stage timings.
+    frictional_stability : bool
+        Also compute the frictional stable seating set (otherwise
+        ``seating.frictional_stable_seating_set`` is None; the push region
+        never uses it).
 
     """
 
-    def __init__(self, logger: Optional[Any] = None) -> None:
+    def __init__(self, logger: Optional[Any] = None, frictional_stability: bool = True) -> None:
         """Create a planner with an empty warm-start cache."""
         self._logger = logger
+        self._frictional = bool(frictional_stability)
         self._min_effort = MinEffortSolver()
         self._last_region: Optional[PushRegionResult] = None
 
@@ -127,7 +132,7 @@ class Planner:
         reached = False
         problem = scenario.problem
         model = build_model(problem)
-        seating = compute_seating_set(problem, model)
+        seating = compute_seating_set(problem, model, frictional=self._frictional)
         t_set = time.perf_counter()
         effort = self._min_effort.solve(seating.seating_set, model.M)
         t_effort = time.perf_counter()

@@ -300,7 +300,8 @@ class SeatingPlannerNode(Node):
         for name, default, _, _, _ in PARAMETERS:
             self.declare_parameter(name, default, descriptor(name))
         self._config = NodeConfig.from_values(self._parameter_values())
-        self._planner = Planner(logger=self.get_logger())
+        # The frictional stable seating set is not part of the interface: not computed.
+        self._planner = Planner(logger=self.get_logger(), frictional_stability=False)
         self._pose: Optional[PoseStamped] = None
         self._pose_received: Optional[Time] = None
         self._fixels: Optional[FixelArray] = None

@@ -105,7 +105,8 @@ class SeatingSetResult:
         :math:`S \cap -\operatorname{cone}(W_n)` (conservative; may be empty);
         None when not requested.
     frictional_stable_seating_set : ImpulseSet or None
-        :math:`S \cap -\operatorname{cone}(W_n \pm U W_t)` (may be empty).
+        :math:`S \cap -\operatorname{cone}(W_n \pm U W_t)` (may be empty);
+        None when not requested.
     nu_plus : numpy.ndarray
         ``(dof,)`` velocity at the end of a seating step.
     tangential_velocity : numpy.ndarray
@@ -203,16 +204,17 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
     return PaperForm(K=k_mat, rows=tuple(labels), KinvP=kinv_p, minus_Kinv_a=minus_kinv_a)
 
 
-def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet
-                 ) -> Tuple[ImpulseSet, ImpulseSet]:
-    """Return the conservative and the frictional stable seating sets of §3.3."""
+def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet,
+                 frictional: bool = True) -> Tuple[ImpulseSet, Optional[ImpulseSet]]:
+    """Return the conservative and the frictional (None unless asked) stable seating sets."""
     seated_points = np.array([c.seated_point for c in problem.contacts], dtype=float)
     normals = np.array([c.normal for c in problem.contacts], dtype=float)
-    conservative, frictional = _stability_cones(
+    conservative, frictional_cone = _stability_cones(
         seated_points.tobytes(), normals.tobytes(), np.asarray(model.mu, dtype=float).tobytes(),
         model.dof)
     cost = model.M_inv
-    return seating.intersect(conservative, cost=cost), seating.intersect(frictional, cost=cost)
+    return (seating.intersect(conservative, cost=cost),
+            seating.intersect(frictional_cone, cost=cost) if frictional else None)
 
 
 @functools.lru_cache(maxsize=64)
@@ -236,7 +238,7 @@ def _stability_cones(seated_points: bytes, normals: bytes, mu: bytes, dof: int
 
 
 def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
-                        stability: bool = True) -> SeatingSetResult:
+                        stability: bool = True, frictional: bool = True) -> SeatingSetResult:
     """
     Compute the seating set and the stable seating sets of ``problem`` (eqs 19–27, §3.3).
 
@@ -248,6 +250,8 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
         ``build_model(problem)``, when already built.
     stability : bool
         Also compute the two stable seating sets (otherwise they are None).
+    frictional : bool
+        With ``stability``, also the frictional one (otherwise it is None).
 
     Returns
     -------
@@ -289,7 +293,7 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
             'impulses linearly dependent)', field='contacts') from exc
     stable = stable_frictional = None
     if stability:
-        stable, stable_frictional = _stable_sets(problem, model, seating)
+        stable, stable_frictional = _stable_sets(problem, model, seating, frictional)
     if np.all(signs != 0):
         paper = _paper_form(model, signs)
         reason = ''

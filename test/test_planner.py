@@ -109,3 +109,19 @@ def test_simulated_pushes_seat_in_the_multistep_simulator_and_come_first():
                                     scenario.problem.time_step, 60)
         assert motion.seated
     assert 'simulation' in result.timings
+
+
+def test_planner_without_the_frictional_stable_set_plans_the_same():
+    scenario = load_scenario(SCENARIOS / 'rectangle_fixels.yaml')
+    full = Planner().plan(scenario)
+    lean = Planner(frictional_stability=False).plan(scenario)
+    assert full.seating.frictional_stable_seating_set is not None
+    assert lean.seating.frictional_stable_seating_set is None
+    assert np.array_equal(lean.seating.stable_seating_set.A, full.seating.stable_seating_set.A)
+    assert np.array_equal(lean.seating.stable_seating_set.vertices,
+                          full.seating.stable_seating_set.vertices)
+    assert lean.push_region.pieces == full.push_region.pieces
+    assert [(p.segment, p.tau, p.score) for p in lean.push_points] == \
+        [(p.segment, p.tau, p.score) for p in full.push_points]
+    assert all(np.array_equal(p.impulse, q.impulse)
+               for p, q in zip(lean.push_points, full.push_points))
