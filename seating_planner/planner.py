@@ -87,6 +87,10 @@ class Planner:
     """
     Plans scenarios, reusing solver state across calls.
 
+    A planner's warm-start state makes it unsafe to share between threads:
+    use one per thread.  The memoised pose-independent data (per boundary and
+    fixture, module-level) are shared and safe.
+
     Parameters
     ----------
     logger : object, optional

@@ -73,6 +73,7 @@ spaced evenly in arc length.
 from dataclasses import dataclass, field
 import functools
 import math
+import threading
 import time
 from typing import Optional, Tuple
 
@@ -685,7 +686,11 @@ class _PieceLevels:
     def __init__(self, boundary: Boundary, pusher_friction: float) -> None:
         self._friction = pusher_friction
         self._length = _PieceLength.of_degree(boundary.degree)
-        self._levels = [(np.asarray(boundary.bezier()),) + self.pieces(boundary.bezier())]
+        first = (np.asarray(boundary.bezier()),) + self.pieces(boundary.bezier())
+        for arr in first[1:]:
+            arr.setflags(write=False)
+        self._levels = [first]
+        self._lock = threading.Lock()       # memoised: planners in several threads share it
 
     def pieces(self, ctrl: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the part-frame cone rays ``(k, 4, 3)``, validity and lengths of pieces."""
@@ -694,14 +699,20 @@ class _PieceLevels:
 
     def level(self, level: int) -> Optional[tuple]:
         """Return ``(ctrl, rays, valid, length)`` of the pieces of ``level`` (None: too many)."""
-        while len(self._levels) <= level:
-            ctrl = self._levels[-1][0]
-            if 2 * ctrl.shape[0] > MAX_CACHED_LEVEL_PIECES:
-                return None
-            left, right = bezier_split(ctrl, 0.5)
-            children = np.stack([left, right], axis=1).reshape((-1,) + ctrl.shape[1:])
-            self._levels.append((children,) + self.pieces(children))
-        return self._levels[level]
+        if level < len(self._levels):
+            return self._levels[level]
+        with self._lock:
+            while len(self._levels) <= level:
+                ctrl = self._levels[-1][0]
+                if 2 * ctrl.shape[0] > MAX_CACHED_LEVEL_PIECES:
+                    return None
+                left, right = bezier_split(ctrl, 0.5)
+                children = np.stack([left, right], axis=1).reshape((-1,) + ctrl.shape[1:])
+                built = (children,) + self.pieces(children)
+                for arr in built:
+                    arr.setflags(write=False)
+                self._levels.append(built)
+            return self._levels[level]
 
 
 @functools.lru_cache(maxsize=8)

@@ -125,3 +125,36 @@ def test_planner_without_the_frictional_stable_set_plans_the_same():
         [(p.segment, p.tau, p.score) for p in full.push_points]
     assert all(np.array_equal(p.impulse, q.impulse)
                for p, q in zip(lean.push_points, full.push_points))
+
+
+def test_planners_in_threads_share_the_memoised_geometry_safely():
+    import concurrent.futures
+    from dataclasses import replace
+    from seating_planner import push_region, ranking
+    from seating_planner.model import problem_from_fixels
+    base = load_scenario(SCENARIOS / 'curved_bspline.yaml')
+    part = base.problem.part
+    poses = [tuple(np.asarray(part.pose) + 1e-3 * np.array([i % 5, i % 3, -(i % 4)]))
+             for i in range(12)]
+
+    def plan_all(offset):
+        planner = Planner()
+        out = []
+        for k in range(len(poses)):
+            pose = poses[(k + offset) % len(poses)]
+            problem = problem_from_fixels(replace(part, pose=pose), base.fixels,
+                                          base.problem.time_step)
+            result = planner.plan(replace(base, problem=problem))
+            out.append((pose, result.push_region.pieces,
+                        [(p.segment, p.tau, p.score) for p in result.push_points]))
+        return out
+    push_region._piece_levels.cache_clear()
+    ranking._pose_free_candidates.cache_clear()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = [r for rs in pool.map(plan_all, range(4)) for r in rs]
+    push_region._piece_levels.cache_clear()
+    ranking._pose_free_candidates.cache_clear()
+    alone = {pose: (pieces, points) for pose, pieces, points in plan_all(0)}
+    assert len(threaded) == 48
+    for pose, pieces, points in threaded:
+        assert (pieces, points) == alone[pose]
