@@ -413,8 +413,10 @@ class MinEffortSolver:
         key = (a_mat.shape, tuple(np.diag(m_inv)))
         warm = self._solver is not None and self._shape == key
         if warm:
-            # The facet normals of a seating set do not depend on the pose: then only
-            # the bounds change and OSQP keeps its factorisation.
+            # The facet normals depend on the contact points and normals only, not on
+            # the gaps: when just the gaps change (a part translated along its contact
+            # normals, or a problem with given contacts), only the bounds change and
+            # OSQP keeps its factorisation.
             if np.array_equal(a_mat, self._a):
                 self._solver.update(l=b_vec, u=upper)
             else:
