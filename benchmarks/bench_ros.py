@@ -16,6 +16,9 @@ Benchmark of the seating_planner node over ROS 2, cross-process (a script, not a
    receipt time of each plan minus the stamp of the pose it was computed from
    (the plan's header stamp), p50/p99/max, and the backlog (how many poses
    the plan is behind the newest one published) in the first and last second.
+   Meanwhile a subprocess that only sleeps 1 ms at a time counts its late
+   wake-ups: the stalls of the machine itself (on the development VM, 20 to
+   70 ms several times in 10 s), which bound what any latency tail can show.
 
 Usage: ``.venv/bin/python benchmarks/bench_ros.py [--calls 1000] [--stream-seconds 10]
 [--scenario config/scenarios/curved_bspline.yaml]``.  By default the node runs on
@@ -230,6 +233,30 @@ def bench_stream(executor, node, seconds: float, rate: float = 100.0) -> dict:
     return {'received': received, 'published': count, 'wall': wall}
 
 
+def stall_probe(seconds: float) -> int:
+    """
+    Print the scheduling stalls this process sees while it sleeps (run as a subprocess).
+
+    The loop sleeps 1 ms at a time (it needs almost no CPU) and records every
+    wake-up later than 5 ms after the previous one: stalls that any process
+    on the machine suffers (virtual CPU not scheduled, host contention),
+    whatever the node does.  Prints one line ``stalls N20 N10 MAX_MS``.
+    """
+    gaps = []
+    end = time.perf_counter() + seconds
+    last = time.perf_counter()
+    while last < end:
+        time.sleep(0.001)
+        now = time.perf_counter()
+        if now - last > 0.005:
+            gaps.append(now - last)
+        last = now
+    gaps = np.array(gaps)
+    print(f'stalls {int(np.sum(gaps > 0.020))} {int(np.sum(gaps > 0.010))} '
+          f'{1e3 * float(np.max(gaps, initial=0.0)):.1f}', flush=True)
+    return 0
+
+
 def figures(values: np.ndarray) -> str:
     """Return ``p50 / p99 / max`` in ms."""
     return (f'p50 {np.percentile(values, 50) * 1e3:7.3f} ms, '
@@ -243,7 +270,10 @@ def main(argv=None) -> int:
     parser.add_argument('--stream-seconds', type=float, default=10.0)
     parser.add_argument('--scenario', type=Path, help='a fixel scenario YAML to plan instead')
     parser.add_argument('--serve-trigger', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--stall-probe', type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.stall_probe:
+        return stall_probe(args.stall_probe)
     tmp = Path(tempfile.mkdtemp(prefix='bench_ros_'))
     params_file = rh.PARAMS_FILE if args.scenario is None else use_scenario(args.scenario, tmp)
     if args.serve_trigger:
@@ -266,7 +296,11 @@ def main(argv=None) -> int:
                                         service='/bench_canned_plan')
                 services = bench_services(executor, node, args.calls)
                 jumping = bench_services(executor, node, args.calls, jump=True)
+                probe = subprocess.Popen(
+                    [sys.executable, __file__, '--stall-probe', str(args.stream_seconds)],
+                    stdout=subprocess.PIPE, text=True)
                 stream = bench_stream(executor, node, args.stream_seconds)
+                stalls = probe.communicate(timeout=60)[0].split()
     finally:
         for proc in (node_proc, trigger_proc):
             if proc.poll() is None:
@@ -314,6 +348,10 @@ def main(argv=None) -> int:
                   f'backlog [poses behind the newest] mean {backlog[part].mean():.2f}, '
                   f'max {backlog[part].max()}')
         print(f'  last plan on pose {received[-1][0]} of {stream["published"] - 1}')
+    if len(stalls) == 4:
+        print(f'  meanwhile a process sleeping 1 ms at a time woke up late {stalls[2]} times by '
+              f'more than 10 ms, {stalls[1]} of them by more than 20 ms (longest '
+              f'{stalls[3]} ms): stalls of the machine, not of the node')
     print(f'subprocess exit codes (SIGTERM): node {codes[0]}, trigger server {codes[1]}')
     return 0
 
