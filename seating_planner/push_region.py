@@ -915,7 +915,8 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
         if levels.level(level) is None:      # beyond the cached levels: split here
             left, right = bezier_split(body[split], 0.5)
             body = np.concatenate([left, right])
-        index = np.concatenate([2 * index[split], 2 * index[split] + 1])
+        else:                                # (all deeper levels are beyond them too)
+            index = np.concatenate([2 * index[split], 2 * index[split] + 1])
         s, a, b = seg[split], t0[split], t1[split]
         mid = 0.5 * (a + b)
         seg = np.concatenate([s, s])
