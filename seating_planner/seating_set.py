@@ -47,6 +47,7 @@ from typing import Optional, Tuple
 import numpy as np
 import osqp
 from scipy import sparse
+from scipy.optimize import nnls
 
 from seating_planner.errors import DegenerateFixtureError, SolverError
 from seating_planner.model import build_model, contact_jacobians, DiscreteModel, Problem
@@ -400,7 +401,9 @@ class MinEffortSolver:
         Raises
         ------
         SolverError
-            OSQP does not report ``solved`` or the answer violates the constraints.
+            OSQP does not report ``solved`` or its answer violates the
+            constraints, and the exact fallback (:func:`least_distance_impulse`)
+            fails too.
 
         """
         start = time.perf_counter()
@@ -433,16 +436,82 @@ class MinEffortSolver:
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         x = np.array(res.x, dtype=float)
+        tolerance = 1e-7 * (1.0 + float(np.max(np.abs(b_vec), initial=0.0)))
+        problem = ''
         if status != 'solved' or not np.all(np.isfinite(x)):
+            problem = f'OSQP did not solve the least-effort problem: {status}'
+        else:
+            residual = float(max(0.0, np.max(b_vec - a_mat @ x, initial=0.0)))
+            if residual > tolerance:
+                problem = f'OSQP answer violates the constraints by {residual:.3g}'
+        if problem:
+            # Badly conditioned sets (fixel friction of order 10-100) can stall ADMM:
+            # solve the same problem exactly as a least-distance problem instead.
             self._solver = None
-            raise SolverError(f'OSQP did not solve the least-effort problem: {status}')
-        residual = float(max(0.0, np.max(b_vec - a_mat @ x, initial=0.0)))
-        if residual > 1e-7 * (1.0 + float(np.max(np.abs(b_vec), initial=0.0))):
-            self._solver = None
-            raise SolverError(f'OSQP answer violates the constraints by {residual:.3g}')
+            x = least_distance_impulse(a_mat, b_vec, mass_matrix)
+            residual = np.inf if x is None else float(
+                max(0.0, np.max(b_vec - a_mat @ x, initial=0.0)))
+            if residual > tolerance:
+                raise SolverError(f'{problem}; the NNLS fallback failed too')
+            x.setflags(write=False)
+            return MinEffortResult(
+                impulse=x, cost=float(x @ m_inv @ x), status=f'solved by NNLS ({problem})',
+                iterations=0, residual=residual, warm_started=False,
+                solve_time=time.perf_counter() - start)
         self._x, self._y = x, np.array(res.y, dtype=float)
         x.setflags(write=False)
         return MinEffortResult(
             impulse=x, cost=float(x @ m_inv @ x), status=status,
             iterations=int(res.info.iter), residual=residual, warm_started=warm,
             solve_time=time.perf_counter() - start)
+
+
+def least_distance_impulse(a_mat: np.ndarray, b_vec: np.ndarray,
+                           mass_matrix: np.ndarray) -> Optional[np.ndarray]:
+    r"""
+    Solve :math:`\min p^T M^{-1} p` s.t. :math:`A p \ge b` exactly, by NNLS.
+
+    With :math:`p = M^{1/2} q` the problem is the least-distance problem
+    :math:`\min \lVert q \rVert` s.t. :math:`G q \ge h`, :math:`G = A M^{1/2}`
+    (rows scaled to unit length, which does not change the feasible set),
+    which Lawson and Hanson (*Solving Least Squares Problems*, 1974, ch. 23)
+    reduce to the non-negative least squares problem
+
+    .. math::
+
+        \min_{u \ge 0} \lVert E u - f \rVert, \qquad
+        E = \begin{bmatrix} G^T \\ h^T \end{bmatrix}, \quad
+        f = (0, \dots, 0, 1)^T,
+
+    solved by :func:`scipy.optimize.nnls` (an active-set method, exact up to
+    rounding): with :math:`r = E u - f`, :math:`q = -r_{1..d} / r_{d+1}`.
+    The fallback of :class:`MinEffortSolver` when OSQP fails.
+
+    Parameters
+    ----------
+    a_mat : numpy.ndarray
+        ``(k, d)``.
+    b_vec : numpy.ndarray
+        ``(k,)``.
+    mass_matrix : numpy.ndarray
+        ``(d, d)`` diagonal positive definite M.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``(d,)`` the least-effort impulse, None when the set is empty.
+
+    """
+    d = a_mat.shape[1]
+    root = np.sqrt(np.diag(mass_matrix))                # M^{1/2}
+    g = a_mat * root[None, :]
+    norms = np.linalg.norm(g, axis=1)
+    g, h = g / norms[:, None], b_vec / norms
+    e = np.vstack([g.T, h[None, :]])
+    f = np.zeros(d + 1)
+    f[-1] = 1.0
+    u, _ = nnls(e, f, maxiter=50 * (len(h) + d + 1))
+    r = e @ u - f
+    if not np.all(np.isfinite(r)) or abs(r[-1]) <= 1e-12:
+        return None                                      # {G q >= h} is empty
+    return root * (-r[:d] / r[-1])

@@ -372,9 +372,10 @@ def check_answer(pose: Pose7, fixels, max_push_points: int, msg, counts: Counter
     Check a node answer for request-like inputs; return whether it was not a plan.
 
     Refusals must name :func:`expected_field`; other inputs must get the library's
-    answer.  Where a fresh planner's least-effort solver (OSQP) fails on a valid input
-    (about 1 % of fixtures with frictions of 10 and more), the warm-started node may fail
-    the same way (STATUS_INTERNAL_ERROR) or succeed: both are accepted and counted.
+    answer.  Where a fresh planner's least-effort solver fails on a valid input (OSQP
+    and then its exact NNLS fallback; before the fallback, OSQP alone failed on about
+    1 % of fixtures with frictions of 10 and more, none since), the warm-started node may
+    fail the same way (STATUS_INTERNAL_ERROR) or succeed: both are accepted and counted.
     """
     field = expected_field(pose, fixels)
     if field is not None:

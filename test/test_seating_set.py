@@ -3,13 +3,14 @@
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
-from problems import (example1, example2, EXAMPLE2_KINVP_PEXT, EXAMPLE2_MINUS_KINV_A,
-                      random_problems)
+from problems import (example1, example2, example2_fixel_problem, EXAMPLE2_KINVP_PEXT,
+                      EXAMPLE2_MINUS_KINV_A, random_problems)
 import pytest
 from seating_planner.errors import DegenerateFixtureError, SolverError
 from seating_planner.model import build_model, Contact, Part, Problem
 from seating_planner.polyhedra import ImpulseSet
-from seating_planner.seating_set import compute_seating_set, MinEffortSolver
+from seating_planner.seating_set import (
+    compute_seating_set, least_distance_impulse, MinEffortSolver)
 from seating_planner.simulation import simulate_step
 
 PAPER_B = np.array([
@@ -245,6 +246,54 @@ def _brute_force_min_effort(a_mat, b_vec):
             if np.all(a_mat @ p >= b_vec - 1e-10) and p @ p < best_cost:
                 best, best_cost = p, p @ p
     return best
+
+
+def _oracle_min_effort(a_mat, b_vec, masses):
+    """Minimise p^T M^-1 p over A p >= b (M = diag(masses)) by every active set of q = M^-1/2 p."""
+    root = np.sqrt(np.asarray(masses, dtype=float))
+    return root * _brute_force_min_effort(a_mat * root[None, :], b_vec)
+
+
+@pytest.mark.parametrize('masses', [(1.0, 1.0, 1.0), (2.0, 2.0, 0.3), (0.5, 0.5, 4.0)])
+def test_least_distance_fallback_matches_active_set_enumeration(masses):
+    rng = np.random.default_rng(17)
+    checked = 0
+    for _ in range(40):
+        apex = rng.normal(size=3)
+        gens = rng.normal(size=(3, 3))
+        if abs(np.linalg.det(gens)) < 0.2:
+            continue
+        s = ImpulseSet.translated_cone(apex, gens)
+        got = least_distance_impulse(s.A, s.b, np.diag(masses))
+        np.testing.assert_allclose(got, _oracle_min_effort(s.A, s.b, masses), atol=1e-9)
+        checked += 1
+    assert checked >= 20
+
+
+def test_min_effort_falls_back_to_nnls_when_osqp_stops_early():
+    problem = example2(gaps=(0.10, 0.05, 0.20), velocity=(0.05, -0.02, 0.01))
+    s = compute_seating_set(problem).seating_set
+    effort = MinEffortSolver(max_iter=1).solve(s, build_model(problem).M)   # ADMM cut short
+    assert effort.status.startswith('solved by NNLS (OSQP did not solve')
+    np.testing.assert_allclose(effort.impulse, _brute_force_min_effort(s.A, s.b), atol=1e-9)
+    assert effort.residual <= 1e-9
+
+
+def test_min_effort_solves_a_fixture_that_stalls_osqp():
+    # Found by a random search: fixel friction 13.8, OSQP 'primal infeasible inaccurate'.
+    problem = example2_fixel_problem(
+        pose=(0.13596333688966472, 0.027001792441228648, 0.07088448412093953),
+        friction=13.755106564135938)
+    result = compute_seating_set(problem, stability=False)
+    s, masses = result.seating_set, np.diag(result.model.M)
+    effort = MinEffortSolver().solve(s, result.model.M)
+    np.testing.assert_allclose(effort.impulse, _oracle_min_effort(s.A, s.b, masses),
+                               rtol=1e-7, atol=1e-9)
+
+
+def test_least_distance_of_an_empty_set_is_none():
+    assert least_distance_impulse(np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]),
+                                  np.array([1.0, 0.0]), np.eye(3)) is None
 
 
 def test_min_effort_of_empty_set_is_an_error():
