@@ -82,6 +82,7 @@ def run_client(args) -> int:
         client = node.create_client(PlanSeating, '/seating_planner/plan')
         with rh.executor_with(ctx, node) as executor:
             rh.wait_for_service(executor, client)
+            rh.call(executor, client, requests[0])  # matched both ways (ros2/rmw_fastrtps#392)
             print('ready', flush=True)
             sys.stdin.readline()
             latencies, statuses, wrong, timeouts, first_wrong = [], {}, 0, 0, ''

@@ -171,6 +171,10 @@ def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = Fa
     plan = node.create_client(PlanSeating, service)
     rh.wait_for_service(executor, trigger)
     rh.wait_for_service(executor, plan)
+    # One answered call each first (resent if its answer is lost to the discovery race
+    # of ros2/rmw_fastrtps#392): once answered, the endpoints are matched both ways.
+    rh.call(executor, trigger, Trigger.Request())
+    rh.call(executor, plan, plan_request(0, jump))
     empty, planned, planning, statuses, push_points = [], [], [], set(), []
     for i in range(warmup + calls):
         t_empty, _ = timed_call(executor, trigger, Trigger.Request())

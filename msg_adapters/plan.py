@@ -59,6 +59,8 @@ class PlanFields:
     region : tuple of RegionPiece
     planning_time : float
         [s].
+    time_budget_reached : bool
+        The planning time budget ran out (the result is partial, see ``message``).
 
     """
 
@@ -70,6 +72,7 @@ class PlanFields:
     push_points: Tuple[PushPointFields, ...]
     region: Tuple[RegionPiece, ...]
     planning_time: float
+    time_budget_reached: bool = False
 
 
 def status_name(status: int) -> str:
@@ -127,7 +130,10 @@ def plan_to_msg(result, msg):
     if result.status not in RESULT_STATUS:
         raise InvalidInputError(f'unknown plan status {result.status!r}', field='status')
     msg.status = RESULT_STATUS[result.status]
-    msg.message = '' if result.status == 'ok' else str(result.message)
+    reached = bool(result.time_budget_reached)
+    msg.time_budget_reached = reached
+    # A plan cut short by the time budget says so, even when OK.
+    msg.message = '' if result.status == 'ok' and not reached else str(result.message)
     impulse_set_to_msg(result.seating.seating_set, msg.seating_set)
     impulse_set_to_msg(result.seating.stable_seating_set, msg.stable_seating_set)
     msg.min_effort_impulse = np.array(result.min_effort.impulse, dtype=np.float64)
@@ -140,6 +146,7 @@ def error_to_msg(status: int, message: str, msg):
     """Fill ``msg`` with an error status and message, and reset every result field."""
     msg.status = int(status)
     msg.message = str(message)
+    msg.time_budget_reached = False
     empty_impulse_set_msg(msg.seating_set)
     empty_impulse_set_msg(msg.stable_seating_set)
     msg.min_effort_impulse = np.full(3, math.nan)
@@ -158,4 +165,5 @@ def plan_from_msg(msg) -> PlanFields:
         stable_seating_set=impulse_set_from_msg(msg.stable_seating_set, 'stable_seating_set'),
         min_effort_impulse=impulse,
         push_points=tuple(push_point_from_msg(p) for p in msg.push_points),
-        region=region_from_msg(msg), planning_time=float(msg.planning_time))
+        region=region_from_msg(msg), planning_time=float(msg.planning_time),
+        time_budget_reached=bool(msg.time_budget_reached))

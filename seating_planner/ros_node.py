@@ -47,8 +47,9 @@ fixels alike).  The part is planned at rest (zero velocity).
 Bounds (a node next to misbehaving publishers must keep answering): a boundary
 has at most ``part.boundary.max_segments`` points, ``push_region.resolution``
 is at least :data:`MIN_RESOLUTION`, and every plan stops at
-``push_region.time_budget`` with the best partial result (its status, and a
-message that says it is partial, see :mod:`seating_planner.planner`).  Inputs
+``push_region.time_budget`` with the best partial result (its status,
+``time_budget_reached`` set, and a message that says how far it got, see
+:mod:`seating_planner.planner`).  Inputs
 are checked before the expensive steps: the fixel count before the rays are
 cast, and magnitudes above :data:`seating_planner.scenario.MAX_MAGNITUDE`
 (friction :data:`~seating_planner.scenario.MAX_FRICTION`) are refused naming
@@ -496,8 +497,6 @@ class SeatingPlannerNode(Node):
             fixels = ma.fixels_from_msgs(fixel_msgs, 'fixels', config.default_fixel_friction)
             result = self._planner.plan(config.scenario(pose, fixels, max_push_points))
             ma.plan_to_msg(result, msg)
-            if result.time_budget_reached:  # a partial result says so, even when OK
-                msg.message = str(result.message)
         except SeatingPlannerError as exc:
             result = None
             status = ma.status_for_error(exc)

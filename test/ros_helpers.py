@@ -109,11 +109,36 @@ def spin_until(executor, condition, deadline: float = DEADLINE, what: str = 'con
         executor.spin_once(timeout_sec=0.05)
 
 
-def call(executor, client, request, deadline: float = DEADLINE):
-    """Call a service and spin until the answer arrives; return the response."""
-    future = client.call_async(request)
-    spin_until(executor, future.done, deadline, f'an answer of {client.srv_name}')
-    return future.result()
+#: A request unanswered for this long is sent again [s] (see :func:`call`).
+RESEND_AFTER = 3.0
+
+
+def call(executor, client, request, deadline: float = DEADLINE,
+         resend_after: float = RESEND_AFTER):
+    """
+    Call a service and spin until the answer arrives; return the response.
+
+    A request unanswered after ``resend_after`` seconds is withdrawn and sent
+    again, until ``deadline``.  ``service_is_ready()`` can be true before the
+    service's response writer has matched the client's response reader, and
+    the first response is then lost: a known race of ROS 2 service discovery
+    (ros2/rmw_fastrtps#392 and #842), seen here in about one run in ten of
+    the ROS test modules.  The same happens after a SIGKILL, while the dead
+    node's endpoints are still in the discovery data.  Every request sent by
+    these tests can be answered twice without harm.
+    """
+    end = time.monotonic() + deadline
+    while True:
+        future = client.call_async(request)
+        wait = max(0.0, min(resend_after, end - time.monotonic()))
+        try:
+            spin_until(executor, future.done, wait, f'an answer of {client.srv_name}')
+            return future.result()
+        except AssertionError:
+            client.remove_pending_request(future)
+            if time.monotonic() >= end:
+                raise AssertionError(f'timed out after {deadline:g} s waiting for an answer '
+                                     f'of {client.srv_name}') from None
 
 
 def wait_for_service(executor, client, deadline: float = DEADLINE) -> None:

@@ -213,26 +213,6 @@ def stop(process) -> None:
     process.wait(timeout=30)
 
 
-def call_retrying(executor, client, req, what: str):
-    """
-    Call until an answer arrives; return it.
-
-    After a SIGKILL the dead node's endpoints stay in the discovery data until
-    their lease runs out, so the first request may go to the dead node only;
-    a later one reaches the new node once it is matched.
-    """
-    end = time.monotonic() + rh.DEADLINE
-    while True:
-        future = client.call_async(req)
-        try:
-            rh.spin_until(executor, future.done, deadline=3.0, what=what)
-            return future.result()
-        except AssertionError:
-            client.remove_pending_request(future)
-            if time.monotonic() > end:
-                raise
-
-
 def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(tmp_path):
     data = yaml.safe_load(rh.PARAMS_FILE.read_text(encoding='utf-8'))
     values = data['seating_planner']['ros__parameters']
@@ -262,16 +242,22 @@ def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(t
                 fixels_pub.publish(rh.fixel_array())  # the only fixture message of the test
 
                 def pose_and_plan(pose):
-                    # republished until planned: the subscription count may still include
-                    # the killed node's, so the first message can go to nobody (volatile)
+                    # republished until planned with the fixture: the subscription count
+                    # may still include the killed node's, so the first message can go to
+                    # nobody (volatile), and the pose may overtake the latched fixels on
+                    # the way to a new node (a plan of the pose alone is NO_INPUT)
                     msg = rh.pose_stamped(pose, client.get_clock().now().to_msg())
                     end = time.monotonic() + rh.DEADLINE
-                    while not any(p.header.stamp == msg.header.stamp for p in plans):
+
+                    def planned():
+                        return [p for p in plans if p.header.stamp == msg.header.stamp
+                                and p.status != SeatingPlan.STATUS_NO_INPUT]
+                    while not planned():
                         assert time.monotonic() < end, 'no plan of the pose'
                         pose_pub.publish(msg)
                         for _ in range(10):
                             executor.spin_once(timeout_sec=0.01)
-                    return [p for p in plans if p.header.stamp == msg.header.stamp][-1]
+                    return planned()[-1]
 
                 assert_same_answer(pose_and_plan(POSE), library(**expected))
                 first.send_signal(signal.SIGKILL)
@@ -287,8 +273,7 @@ def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(t
                               what='the restarted node to subscribe the pose')
                 moved = (POSE[0] + 0.01, POSE[1], POSE[2])
                 assert_same_answer(pose_and_plan(moved), library(moved, **expected))
-                answer = call_retrying(executor, plan, PlanSeating.Request(
-                    use_request_inputs=False), 'an answer of the restarted node')
+                answer = rh.call(executor, plan, PlanSeating.Request(use_request_inputs=False))
                 assert_same_answer(answer, library(moved, **expected))
         second.send_signal(signal.SIGTERM)
         assert second.wait(timeout=30) == 0
@@ -433,6 +418,7 @@ def test_long_computations_are_refused_or_capped_and_the_node_keeps_answering():
                 assert answer.status in (PlanSeating.Response.STATUS_OK,
                                          PlanSeating.Response.STATUS_NO_PUSH_REGION)
                 assert 'planning time budget of 1 s reached: partial result' in answer.message
+                assert answer.time_budget_reached
                 assert answer.planning_time < 2.5, answer.planning_time
             assert elapsed < 6.0, elapsed
             assert node.set_parameters_atomically([

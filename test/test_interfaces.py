@@ -33,6 +33,7 @@ REGION = {'REGION_OUT': 0, 'REGION_IN': 1, 'REGION_PARTIAL': 2}
 RESULT_FIELDS = {
     'status': 'uint8',
     'message': 'string',
+    'time_budget_reached': 'boolean',
     'seating_set': 'seating_planner_interfaces/ImpulseSet',
     'stable_seating_set': 'seating_planner_interfaces/ImpulseSet',
     'min_effort_impulse': 'double[3]',

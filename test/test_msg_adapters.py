@@ -341,11 +341,15 @@ def test_plan_round_trip(example2_result, cls):
     result = dataclasses.replace(
         example2_result, push_region=FAKE_REGION,
         push_points=tuple(fake_push_point(i, i == 0) for i in range(3)))
-    for res in (example2_result, result):
+    cut_short = dataclasses.replace(result, time_budget_reached=True,
+                                    message='planning time budget of 1 s reached')
+    for res in (example2_result, result, cut_short):
         msg = ma.plan_to_msg(res, cls())
         fields = ma.plan_from_msg(msg)
         assert fields.status == ma.RESULT_STATUS[res.status]
-        assert fields.message == ('' if res.status == 'ok' else res.message)
+        assert fields.time_budget_reached == res.time_budget_reached
+        assert fields.message == ('' if res.status == 'ok' and not res.time_budget_reached
+                                  else res.message)
         assert_same_set(fields.seating_set, res.seating.seating_set)
         assert_same_set(fields.stable_seating_set, res.seating.stable_seating_set)
         assert np.array_equal(fields.min_effort_impulse, res.min_effort.impulse)
@@ -375,9 +379,11 @@ def test_error_to_msg_resets_every_result_field(example2_result):
     msg = ma.plan_to_msg(dataclasses.replace(
         example2_result, push_region=FAKE_REGION, push_points=(fake_push_point(1),)),
         PlanSeating.Response())
+    msg.time_budget_reached = True
     ma.error_to_msg(ma.STATUS_INVALID_INPUT, 'part_pose.position: must be finite', msg)
     fields = ma.plan_from_msg(msg)
     assert fields.status == ma.STATUS_INVALID_INPUT
+    assert not fields.time_budget_reached
     assert fields.message == 'part_pose.position: must be finite'
     assert fields.seating_set.empty and fields.stable_seating_set.empty
     assert np.all(np.isnan(fields.min_effort_impulse))

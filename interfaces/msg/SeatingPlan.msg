@@ -14,8 +14,13 @@ uint8 STATUS_STALE_INPUT=5
 uint8 STATUS_INTERNAL_ERROR=255
 uint8 status
 
-# Human-readable detail of status (empty when OK).
+# Human-readable detail of status (empty when OK, unless the time budget was reached).
 string message
+
+# True when the planning time budget (parameter push_region.time_budget) ran out:
+# the push region may then have partial pieces longer than the resolution, and push
+# points not checked by then are unchecked; message says how far planning got.
+bool time_budget_reached
 
 # Impulses that seat the part, and the subset that seats it stably.
 ImpulseSet seating_set
