@@ -3,7 +3,7 @@ The vectorised hot paths agree with straightforward reference implementations.
 
 ``ImpulseSet.from_h`` (batched facet test, pair normals by one gather) and the
 pieces of ``rank_push_points`` (candidate assembly, selection, the optional
-prebuilt target cone and arc-length table) are compared with the plain
+prebuilt target cone and the memoised candidates) are compared with the plain
 per-row / per-candidate code they replaced, on seeded random inputs that
 include unbounded, empty, flat, redundant, duplicate and zero-row cases.
 """
