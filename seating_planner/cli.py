@@ -8,6 +8,7 @@ no traceback), 1 an unexpected internal error.
 import argparse
 import json
 import math
+import os
 import sys
 from typing import Any, List, Optional
 
@@ -206,6 +207,16 @@ def verify(args: argparse.Namespace) -> int:
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the command line; returns the exit code."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # The reader went away (``seating-planner plan ... | head``): stop quietly, and
+        # point stdout at /dev/null so that the interpreter's final flush cannot fail too.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+
+
+def _main(argv: Optional[List[str]]) -> int:
     args = _build_parser().parse_args(argv)
     if args.command == 'verify':
         try:

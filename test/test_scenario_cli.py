@@ -189,3 +189,17 @@ def test_verify_reports_both_simulations_and_writes_an_animation(tmp_path, capsy
 def test_verify_rejects_a_push_index_out_of_range(capsys):
     assert main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '99']) == 2
     assert '--push' in capsys.readouterr().err
+
+
+def test_cli_output_into_a_closed_pipe_ends_quietly():
+    # stdout is a pipe whose reader is already gone: the first write fails (EPIPE)
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [sys.executable, '-m', 'seating_planner.cli', 'plan', '--json', str(EXAMPLE2)],
+            stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=120)
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 1
+    assert proc.stderr == ''
