@@ -455,29 +455,41 @@ def _region_at(name, pose, which, warm=None, mu=0.1, resolution=RESOLUTION):
                                warm_start=warm)
 
 
-@pytest.mark.parametrize('name', sorted(SCENARIOS))
-@pytest.mark.parametrize('which', ['seating', 'stable'])
-def test_warm_start_equals_cold_subdivision_along_a_pose_walk(name, which):
+def _pose_walk(name, which, mu):
+    """Walk 30 small steps (1e-5) then 5 large ones (1e-2); return (steps, warm, changed)."""
     base = np.array(SCENARIOS[name].__defaults__[0], dtype=float)
     rng = np.random.default_rng(3)
-    previous = _region_at(name, tuple(base), which)
+    previous = _region_at(name, tuple(base), which, mu=mu)
     assert previous.tree is not None and not previous.warm_started
-    warm_count = 0
-    # 30 small steps (1e-5) and then 5 large ones (1e-2), which change the partition.
     steps = [1e-5] * 30 + [1e-2] * 5
+    warm_count = changed = 0
     pose = base.copy()
     for step in steps:
         pose = pose + step * rng.standard_normal(3)
-        cold = _region_at(name, tuple(pose), which)
-        warm = _region_at(name, tuple(pose), which, warm=previous)
+        cold = _region_at(name, tuple(pose), which, mu=mu)
+        warm = _region_at(name, tuple(pose), which, warm=previous, mu=mu)
         assert warm.pieces == cold.pieces
         assert (warm.cone_tests, warm.levels) == (cold.cone_tests, cold.levels)
         assert warm.in_length == pytest.approx(cold.in_length, rel=1e-12, abs=1e-15)
+        if cold.pieces != previous.pieces:
+            changed += 1
+            assert not warm.warm_started        # a new partition cannot be a reused one
         warm_count += warm.warm_started
         previous = warm
-    # Most small steps keep every certificate; the run must have exercised both paths.
-    assert warm_count >= 20
-    assert warm_count < len(steps)
+    return len(steps), warm_count, changed
+
+
+@pytest.mark.parametrize('name', sorted(SCENARIOS))
+@pytest.mark.parametrize('which', ['seating', 'stable'])
+@pytest.mark.parametrize('mu', [0.0, 0.1, 0.3])
+def test_warm_start_equals_cold_subdivision_along_a_pose_walk(name, which, mu):
+    steps, warm_count, _ = _pose_walk(name, which, mu)
+    assert warm_count >= 20        # most small steps keep every certificate
+
+
+def test_warm_start_is_refused_where_the_partition_changes():
+    steps, warm_count, changed = _pose_walk('rectangle', 'seating', 0.1)
+    assert changed >= 1 and warm_count <= steps - changed
 
 
 def test_warm_start_needs_the_same_subdivision_parameters():
