@@ -35,7 +35,6 @@ import os
 from pathlib import Path
 import platform
 import select
-import signal
 import subprocess
 import sys
 import time
@@ -223,9 +222,7 @@ def main(argv=None) -> int:
         return run_client(args)
     domain = rh.isolate_domain(offset=83)
     env = rh.domain_env(domain)
-    node_proc = subprocess.Popen(
-        [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(rh.PARAMS_FILE),
-         '--log-level', 'warn'], cwd=ROOT, env=env)
+    node_proc = rh.start_node(rh.PARAMS_FILE, domain, '--log-level', 'warn')
     clients = [subprocess.Popen(
         [sys.executable, __file__, '--role', 'client', '--index', str(k), '--domain',
          str(domain), '--calls', str(args.calls), '--distinct', str(args.distinct),
@@ -245,13 +242,7 @@ def main(argv=None) -> int:
         for proc in clients:
             if proc.poll() is None:
                 proc.kill()
-        if node_proc.poll() is None:
-            node_proc.send_signal(signal.SIGTERM)
-        try:
-            node_code = node_proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            node_proc.kill()
-            node_code = node_proc.wait()
+        node_code = rh.terminate(node_proc)
     topic = check_topic_plans(run['plans'], run['poses'], run['switches'])
 
     results = [r for r in run['results'] if r is not None]

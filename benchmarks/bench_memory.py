@@ -21,8 +21,6 @@ import datetime
 import os
 from pathlib import Path
 import platform
-import signal
-import subprocess
 import sys
 import time
 
@@ -67,10 +65,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     assert args.calls > WARMUP, f'--calls must exceed {WARMUP}'
     domain = rh.isolate_domain(offset=89)
-    node_proc = subprocess.Popen(
-        [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(rh.PARAMS_FILE),
-         '-p', f'max_input_age:={rh.LARGE_AGE}', '--log-level', 'warn'],
-        cwd=ROOT, env=rh.domain_env(domain))
+    node_proc = rh.start_node(rh.PARAMS_FILE, domain, '-p', f'max_input_age:={rh.LARGE_AGE}',
+                              '--log-level', 'warn')
     every = max((args.calls - WARMUP) // args.checkpoints, 1)
     readings, statuses, wrong, checked = [], {}, 0, 0
     try:
@@ -112,13 +108,7 @@ def main(argv=None) -> int:
                               f'after {readings[-1][2]:7.1f} s', flush=True)
                 peak = status_kib(node_proc.pid, 'VmHWM')
     finally:
-        if node_proc.poll() is None:
-            node_proc.send_signal(signal.SIGTERM)
-        try:
-            code = node_proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            node_proc.kill()
-            code = node_proc.wait()
+        code = rh.terminate(node_proc)
     base = dict((n, r) for n, r, _ in readings)[WARMUP]
     final_calls, final, elapsed = readings[-1]
     growth = (final - base) / 1024

@@ -33,7 +33,6 @@ import datetime
 import os
 from pathlib import Path
 import platform
-import signal
 import subprocess
 import sys
 import tempfile
@@ -285,9 +284,7 @@ def main(argv=None) -> int:
 
     domain = rh.isolate_domain(offset=61)
     env = rh.domain_env(domain)
-    node_proc = subprocess.Popen(
-        [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(params_file),
-         '--log-level', 'warn'], cwd=ROOT, env=env)
+    node_proc = rh.start_node(params_file, domain, '--log-level', 'warn')
     trigger_proc = subprocess.Popen(
         [sys.executable, __file__, '--serve-trigger']
         + ([] if args.scenario is None else ['--scenario', str(args.scenario)]), cwd=ROOT,
@@ -306,16 +303,7 @@ def main(argv=None) -> int:
                 stream = bench_stream(executor, node, args.stream_seconds)
                 stalls = probe.communicate(timeout=60)[0].split()
     finally:
-        for proc in (node_proc, trigger_proc):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        codes = []
-        for proc in (node_proc, trigger_proc):
-            try:
-                codes.append(proc.wait(timeout=30))
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                codes.append(proc.wait())
+        codes = [rh.terminate(proc) for proc in (node_proc, trigger_proc)]
 
     print('seating_planner ROS benchmark')
     print(f'  date     {datetime.datetime.now().astimezone().isoformat(timespec="seconds")}')

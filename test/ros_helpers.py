@@ -13,6 +13,8 @@ import functools
 import math
 import os
 from pathlib import Path
+import signal
+import subprocess
 import sys
 import time
 
@@ -107,6 +109,40 @@ def spin_until(executor, condition, deadline: float = DEADLINE, what: str = 'con
         if time.monotonic() > end:
             raise AssertionError(f'timed out after {deadline:g} s waiting for {what}')
         executor.spin_once(timeout_sec=0.05)
+
+
+def start_node(params_file: Path, domain: int, *extra: str, log_dir: Path = None,
+               tag: str = 'node') -> subprocess.Popen:
+    """
+    Start ``seating_planner_node`` on a params file in ROS domain ``domain``.
+
+    ``extra`` are more ``--ros-args`` arguments.  With ``log_dir`` its output
+    goes to ``<tag>.out`` and ``<tag>.err`` there; otherwise it is inherited.
+    """
+    command = [str(NODE_SCRIPT), '--ros-args', '--params-file', str(params_file), *extra]
+    if log_dir is None:
+        return subprocess.Popen(command, cwd=ROOT, env=domain_env(domain))
+    with open(log_dir / f'{tag}.out', 'wb') as out, open(log_dir / f'{tag}.err', 'wb') as err:
+        return subprocess.Popen(command, cwd=ROOT, env=domain_env(domain), stdout=out,
+                                stderr=err)
+
+
+def terminate(process: subprocess.Popen, timeout: float = 30.0) -> int:
+    """Send SIGTERM (if still running), wait, SIGKILL after ``timeout``; return the exit code."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+    try:
+        return process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return process.wait()
+
+
+def kill(process: subprocess.Popen) -> None:
+    """Kill the process if it is still running, and reap it."""
+    if process.poll() is None:
+        process.kill()
+    process.wait(timeout=30)
 
 
 #: A request unanswered for this long is sent again [s] (see :func:`call`).

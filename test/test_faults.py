@@ -200,17 +200,7 @@ def test_invalid_parameters_over_the_parameter_service_keep_the_old_values():
 
 def start_node(tmp_path, params_file, tag: str):
     """Start the node script with a params file; its output goes to files in tmp_path."""
-    with open(tmp_path / f'{tag}.out', 'wb') as out, open(tmp_path / f'{tag}.err', 'wb') as err:
-        return subprocess.Popen(
-            [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(params_file)],
-            cwd=rh.ROOT, env=rh.domain_env(DOMAIN), stdout=out, stderr=err)
-
-
-def stop(process) -> None:
-    """Kill the process if it is still running and reap it."""
-    if process.poll() is None:
-        process.kill()
-    process.wait(timeout=30)
+    return rh.start_node(params_file, DOMAIN, log_dir=tmp_path, tag=tag)
 
 
 def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(tmp_path):
@@ -279,9 +269,9 @@ def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(t
         assert second.wait(timeout=30) == 0
         assert 'Traceback' not in (tmp_path / 'second.err').read_text(errors='replace')
     finally:
-        stop(first)
+        rh.kill(first)
         if second is not None:
-            stop(second)
+            rh.kill(second)
 
 
 # ------------------------------------------------------- clients that vanish mid-call
@@ -363,7 +353,7 @@ def test_clients_that_vanish_before_the_answer_leave_no_pending_state():
                                   what='the request of the subprocess')
                     assert process.returncode == -signal.SIGKILL
                 finally:
-                    stop(process)
+                    rh.kill(process)
             # nothing is pending in the node, and it answers as before
             assert (dict(node.__dict__), len(node._reported)) == state_before
             for pose in (POSE, (POSE[0] + 0.02, POSE[1], POSE[2])):

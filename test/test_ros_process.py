@@ -9,7 +9,6 @@ code must be 0.  The subprocess is always killed in ``finally``.
 """
 
 import signal
-import subprocess
 import time
 
 from geometry_msgs.msg import PoseStamped
@@ -26,23 +25,8 @@ DOMAIN = rh.isolate_domain(offset=37)
 
 
 def start_node(tmp_path, params_file=rh.PARAMS_FILE, *extra):
-    """Start the node script; its output goes to files in tmp_path."""
-    out = open(tmp_path / 'node.out', 'wb')
-    err = open(tmp_path / 'node.err', 'wb')
-    try:
-        return subprocess.Popen(
-            [str(rh.NODE_SCRIPT), '--ros-args', '--params-file', str(params_file), *extra],
-            cwd=rh.ROOT, env=rh.domain_env(DOMAIN), stdout=out, stderr=err)
-    finally:
-        out.close()
-        err.close()
-
-
-def stop(process) -> None:
-    """Kill the process if it is still running and reap it."""
-    if process.poll() is None:
-        process.kill()
-    process.wait(timeout=30)
+    """Start the node script; its output goes to node.out and node.err in tmp_path."""
+    return rh.start_node(params_file, DOMAIN, *extra, log_dir=tmp_path)
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
@@ -72,7 +56,7 @@ def test_plan_across_processes_and_clean_exit_on_signal(tmp_path, sig):
         stderr = (tmp_path / 'node.err').read_text(errors='replace')
         assert 'Traceback' not in stderr, stderr
     finally:
-        stop(process)
+        rh.kill(process)
 
 
 def test_sigterm_while_planning_a_pose_stream(tmp_path):
@@ -109,7 +93,7 @@ def test_sigterm_while_planning_a_pose_stream(tmp_path):
         stderr = (tmp_path / 'node.err').read_text(errors='replace')
         assert 'Traceback' not in stderr, stderr
     finally:
-        stop(process)
+        rh.kill(process)
 
 
 def test_invalid_params_file_exits_with_code_2(tmp_path):
@@ -123,4 +107,4 @@ def test_invalid_params_file_exits_with_code_2(tmp_path):
         assert process.wait(timeout=60) == 2
         assert 'clockwise' in (tmp_path / 'node.err').read_text(errors='replace')
     finally:
-        stop(process)
+        rh.kill(process)
