@@ -309,11 +309,22 @@ def assert_same_answer(msg, outcome) -> None:
     """Assert a node answer equals a library outcome ``(status, PlanResult or None, message)``."""
     status, lib, message = outcome
     got = ma.plan_from_msg(msg)
-    assert got.status == status, \
-        f'{ma.status_name(got.status)} {got.message!r} != {ma.status_name(status)} {message!r}'
-    # the node names the fixels when the library's degenerate-fixture error names no field
-    named = status == ma.STATUS_DEGENERATE_FIXTURE and got.message == f'fixels: {message}'
-    assert got.message == message or named, got.message
+    # A plan cut short by its wall-clock time budget on either side (the machine stalled or
+    # starved the process of CPU for about a second; seen once in a 100,000-request fuzz
+    # run next to other test runs) differs in its region and pushes only: the impulse sets
+    # and the least-effort impulse are complete before the region starts.
+    partial = got.time_budget_reached or (lib is not None and lib.time_budget_reached)
+    if partial:
+        plans = (ma.STATUS_OK, ma.STATUS_NO_PUSH_REGION)
+        assert got.status in plans and status in plans, got.message
+        assert not got.time_budget_reached or 'planning time budget' in got.message
+    else:
+        assert got.status == status, \
+            f'{ma.status_name(got.status)} {got.message!r} != {ma.status_name(status)} ' \
+            f'{message!r}'
+        # the node names the fixels when the library's degenerate-fixture error names no field
+        named = status == ma.STATUS_DEGENERATE_FIXTURE and got.message == f'fixels: {message}'
+        assert got.message == message or named, got.message
     if lib is None:
         assert got.seating_set.empty and not got.push_points and not got.region
         return
@@ -328,6 +339,8 @@ def assert_same_answer(msg, outcome) -> None:
     np.testing.assert_allclose(got.min_effort_impulse, lib.min_effort.impulse, rtol=1e-5,
                                atol=EFFORT_TOLERANCE)
     assert np.all(np.isfinite(got.min_effort_impulse))
+    if partial:
+        return
     assert len(got.push_points) == len(lib.push_points)
     for mine, theirs in zip(got.push_points, lib.push_points):
         np.testing.assert_allclose(mine.position, theirs.position, rtol=0, atol=1e-12)
