@@ -89,7 +89,8 @@ from seating_planner.geometry import Boundary
 from seating_planner.model import as_scalar, Part, problem_from_fixels
 from seating_planner.planner import Planner
 from seating_planner.scenario import (
-    check_fixels, check_magnitude, PusherConfig, PushRegionConfig, Scenario)
+    check_fixels, check_magnitude, check_part, check_range, MAX_FRICTION, PusherConfig,
+    PushRegionConfig, Scenario, TIME_STEP_RANGE)
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 from visualization_msgs.msg import MarkerArray
@@ -247,15 +248,25 @@ class NodeConfig:
         check_magnitude(points[np.isfinite(points)], 'part.boundary.points')
         boundary = Boundary(kind=values['part.boundary.kind'], points=points.reshape(-1, 2))
         part = Part(mass=values['part.mass'], inertia=values['part.inertia'], boundary=boundary)
+        # The ranges every plan checks (scenario.check_limits), here already: rclpy's own
+        # range check of a descriptor lets a value through within a relative 1e-9 or so
+        # of its bound (time_step 1e6 + 0.001 was accepted and every plan then refused).
+        check_part(part)
+        time_step = as_scalar(values['time_step'], 'time_step', minimum=0.0, strict=True)
+        check_range(time_step, 'time_step', *TIME_STEP_RANGE)
+        default_friction = as_scalar(values['default_fixel_friction'], 'default_fixel_friction',
+                                     minimum=0.0)
+        check_magnitude(default_friction, 'default_fixel_friction', MAX_FRICTION)
+        pusher = PusherConfig(friction=values['pusher.friction'])
+        check_magnitude(pusher.friction, 'pusher.friction', MAX_FRICTION)
         frame = values['fixture_frame']
         if not isinstance(frame, str) or not frame:
             raise InvalidInputError('must be a non-empty frame name', field='fixture_frame')
         return cls(
             mass=part.mass, inertia=part.inertia, boundary=boundary,
-            time_step=as_scalar(values['time_step'], 'time_step', minimum=0.0, strict=True),
-            default_fixel_friction=as_scalar(values['default_fixel_friction'],
-                                             'default_fixel_friction', minimum=0.0),
-            pusher=PusherConfig(friction=values['pusher.friction']),
+            time_step=time_step,
+            default_fixel_friction=default_friction,
+            pusher=pusher,
             push_region=PushRegionConfig(
                 resolution=values['push_region.resolution'],
                 max_push_points=values['push_region.max_push_points'],

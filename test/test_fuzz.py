@@ -786,6 +786,19 @@ def check_parameter_case(live: Live, case: ParameterCase, seen: Counter) -> None
     config = node.config
     result = node.set_parameters_atomically(
         [Parameter(name, value=value) for name, value in case.values])
+    try:
+        _check_parameter_result(live, case, seen, result, names, before, config)
+    finally:  # back to the defaults for the next example, even after a failed check
+        if result.successful:
+            restore = node.set_parameters_atomically(
+                [Parameter(name, value=before[name]) for name in names])
+            assert restore.successful, restore.reason
+    live.check_valid_call()
+
+
+def _check_parameter_result(live: Live, case: ParameterCase, seen: Counter, result, names,
+                            before, config) -> None:
+    node = live.node
     seen['sets'] += 1
     if case.valid is not None:
         assert result.successful == case.valid, result.reason
@@ -797,29 +810,22 @@ def check_parameter_case(live: Live, case: ParameterCase, seen: Counter) -> None
         for name in names:  # the old value stays in force
             assert _values_equal(node.get_parameter(name).value, before[name]), name
         assert node.config is config
-        live.check_valid_call()
         return
     seen['applied'] += 1
     for name, value in case.values:
         assert _values_equal(node.get_parameter(name).value, value), name
     assert node.config is not config
-    try:
-        response = live.call(RequestCase(BASE_POSE, BASE_FIXELS, 0).request())
-        changed = {name.replace('.', '__'): value for name, value in case.values
-                   if name in PLAN_PARAMETERS}
-        budget = dict(case.values).get('push_region.time_budget', 1.0)
-        if budget < 0.1:  # may run out on Example 2: a partial plan that says so
-            assert response.status in (ma.STATUS_OK, ma.STATUS_NO_PUSH_REGION)
-            assert response.message == '' or 'time budget' in response.message
-            seen['budget_runs'] += 1
-        else:
-            compare_with_library(response, library_answer(BASE_POSE, BASE_FIXELS,
-                                                          **changed), seen)
-    finally:  # back to the defaults for the next example
-        restore = node.set_parameters_atomically(
-            [Parameter(name, value=before[name]) for name in names])
-        assert restore.successful, restore.reason
-    live.check_valid_call()
+    response = live.call(RequestCase(BASE_POSE, BASE_FIXELS, 0).request())
+    changed = {name.replace('.', '__'): value for name, value in case.values
+               if name in PLAN_PARAMETERS}
+    budget = dict(case.values).get('push_region.time_budget', 1.0)
+    if budget < 0.1:  # may run out on Example 2: a partial plan that says so
+        assert response.status in (ma.STATUS_OK, ma.STATUS_NO_PUSH_REGION)
+        assert response.message == '' or 'time budget' in response.message
+        seen['budget_runs'] += 1
+    else:
+        compare_with_library(response, library_answer(BASE_POSE, BASE_FIXELS, **changed),
+                             seen)
 
 
 def test_fuzzed_parameters_are_refused_with_a_reason_or_applied(parameter_live):
@@ -930,7 +936,7 @@ def scenario_cases(draw) -> ScenarioCase:
         elif what == 'delete' and isinstance(data, dict) and leaves:
             path = draw(st.sampled_from([p for p in leaves if p and isinstance(p[-1], str)]
                                         or [('name',)]))
-            parent = _get(data, path[:-1])
+            parent = _get(data, path[:-1]) if path else None
             if isinstance(parent, dict):
                 parent.pop(path[-1], None)
         elif what == 'unknown' and isinstance(data, dict):
@@ -943,7 +949,10 @@ def scenario_cases(draw) -> ScenarioCase:
                 n = draw(st.one_of(st.sampled_from([0, 1, 2, 4, 1000]), st.integers(0, 1000)))
                 data['fixels'] = [copy.deepcopy(items[k % len(items)]) for k in range(n)]
             elif len(items) >= 2 and shape == 'coincident':
-                items[1]['position'] = list(items[0]['position'])
+                # (an earlier mutation may have put anything where a fixel or its position was)
+                if all(isinstance(item, dict) for item in items[:2]) and \
+                        isinstance(items[0].get('position'), list):
+                    items[1]['position'] = list(items[0]['position'])
             elif len(items) >= 2:
                 items[1] = copy.deepcopy(items[0])
         elif what == 'boundary' and isinstance(data, dict) and isinstance(data.get('part'), dict):
