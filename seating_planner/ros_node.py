@@ -201,6 +201,25 @@ def read_params_file(path: Union[str, Path]) -> Dict[str, Any]:
     return flat
 
 
+def outside_range(name: str, value: Any) -> Optional[str]:
+    """
+    Return why ``value`` lies outside the descriptor range of parameter ``name``, or None.
+
+    rclpy's own check of a ``FloatingPointRange`` accepts values within a small
+    tolerance beyond its bounds (``time_step`` = 1e6 + 0.001 passed, and every
+    plan then refused it); the node applies the bounds exactly, with rclpy's wording.
+    """
+    for pname, _, _, _, extra in PARAMETERS:
+        if pname != name:
+            continue
+        for bound in extra.get('floating_point_range', []) + extra.get('integer_range', []):
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and \
+                    not bound.from_value <= value <= bound.to_value:
+                return (f'Parameter {name} out of range. Min: {bound.from_value}, '
+                        f'Max: {bound.to_value}, value: {value!r}')
+    return None
+
+
 def descriptor(name: str) -> ParameterDescriptor:
     """Return the ``ParameterDescriptor`` of parameter ``name``."""
     for pname, _, ptype, description, extra in PARAMETERS:
@@ -235,6 +254,10 @@ class NodeConfig:
             A value is invalid; ``field`` is the parameter name.
 
         """
+        for name, value in values.items():
+            reason = outside_range(name, value)
+            if reason is not None:
+                raise InvalidInputError(reason, field=name)
         points = np.asarray(values['part.boundary.points'], dtype=float)
         if points.ndim != 1 or points.size % 2:
             raise InvalidInputError(

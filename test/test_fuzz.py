@@ -36,6 +36,7 @@ import io
 import json
 import math
 from pathlib import Path
+import re
 import tempfile
 import threading
 import time
@@ -305,6 +306,25 @@ def _same(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
+_NUMBER = re.compile(r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?')
+
+
+def messages_match(got: str, expected: str) -> bool:
+    """
+    Return whether two plan messages are equal up to the last digit of their numbers.
+
+    The text must be the same; numbers may differ by one unit in the last printed
+    digit (relative 2e-3 covers the 4 significant digits of ``%.4g``).  The node's
+    least-effort solver is warm-started and the reference's is fresh: on badly
+    conditioned fixtures (friction 100) the costs differ by about 1e-5 relative,
+    enough to change the printed 0.08819 into 0.0882.
+    """
+    if _NUMBER.split(got) != _NUMBER.split(expected):
+        return False
+    return all(math.isclose(float(a), float(b), rel_tol=2e-3, abs_tol=1e-12)
+               for a, b in zip(_NUMBER.findall(got), _NUMBER.findall(expected)))
+
+
 def assert_same_answer(msg, outcome) -> None:
     """Assert a node answer equals a library outcome ``(status, PlanResult or None, message)``."""
     status, lib, message = outcome
@@ -324,7 +344,7 @@ def assert_same_answer(msg, outcome) -> None:
             f'{message!r}'
         # the node names the fixels when the library's degenerate-fixture error names no field
         named = status == ma.STATUS_DEGENERATE_FIXTURE and got.message == f'fixels: {message}'
-        assert got.message == message or named, got.message
+        assert messages_match(got.message, message) or named, (got.message, message)
     if lib is None:
         assert got.seating_set.empty and not got.push_points and not got.region
         return
@@ -1117,3 +1137,12 @@ def test_cli_exits_cleanly_on_hostile_scenarios():
         run()
     print(f'CLI fuzz: exit codes {dict(seen)}')
     assert seen[0] >= 5 and seen[2] >= 20, dict(seen)
+
+
+def test_messages_match_up_to_the_last_printed_digit():
+    base = ('seating set with 3 facets; least-effort impulse cost 0.08819; no boundary point '
+            'seats the part (0 m undecided at resolution 0.01 m)')
+    assert messages_match(base.replace('0.08819', '0.0882'), base)
+    assert not messages_match(base.replace('0.08819', '0.0891'), base)
+    assert not messages_match(base.replace('3 facets', '4 facets'), base)
+    assert not messages_match(base.replace('no boundary', 'a boundary'), base)

@@ -243,8 +243,9 @@ def test_parameter_change_triggers_a_replan(harness):
     ('fixture_frame', '', 'non-empty'),
     ('max_input_age', -1.0, 'out of range'),
     # just past a range bound that rclpy's descriptor check lets through (found by make fuzz)
-    ('time_step', 1e6 + 0.001, 'time_step: must be from'),
-    ('part.mass', 1e9 * (1 + 1e-12), 'part.mass: must be from'),
+    ('time_step', 1e6 + 0.001, 'Parameter time_step out of range'),
+    ('push_region.resolution', 1e6 + 0.001, 'Parameter push_region.resolution out of range'),
+    ('part.mass', 1e9 * (1 + 1e-12), 'Parameter part.mass out of range'),
 ])
 def test_invalid_parameter_is_refused_and_the_old_value_stays(harness, name, value, text):
     h = harness
