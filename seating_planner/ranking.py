@@ -66,7 +66,8 @@ from seating_planner.push_region import (
     ArcLengthTable, PushRegionResult, target_cone, TargetCone)
 
 __all__ = ['PushPoint', 'rank_push_points', 'score_push_point', 'ANGLE_REF',
-           'MAGNITUDE_REF', 'POSITION_REF', 'WEIGHTS', 'GRID_POINTS', 'MAGNITUDE_FLOOR']
+           'MAGNITUDE_REF', 'POSITION_REF', 'WEIGHTS', 'GRID_POINTS', 'MAGNITUDE_FLOOR',
+           'MAX_RANKED_RUNS']
 
 #: Reference angular margin of the score [rad].
 ANGLE_REF = 0.1
@@ -78,6 +79,11 @@ POSITION_REF = 0.05
 WEIGHTS = (0.4, 0.3, 0.3)
 #: Candidates per run of *in* pieces (evenly spaced in arc length, ends and midpoint included).
 GRID_POINTS = 33
+
+#: At most this many runs of *in* pieces are ranked: the longest ones (a region refined to
+#: tiny pieces, e.g. by a time budget at a resolution of 1e-300, can have thousands of runs,
+#: and ranking time grows with them; found by the long fuzz run).
+MAX_RANKED_RUNS = 256
 #: A zero lower magnitude bound is floored at this fraction of the upper bound.
 MAGNITUDE_FLOOR = 1e-3
 
@@ -384,6 +390,9 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     runs = _runs(_Partition(pieces), boundary.n_segments)
     if not runs:
         return None
+    if len(runs) > MAX_RANKED_RUNS:      # the longest runs, in boundary order
+        longest = sorted(range(len(runs)), key=lambda i: -runs[i].length)[:MAX_RANKED_RUNS]
+        runs = [runs[i] for i in sorted(longest)]
     table = ArcLengthTable.cached(boundary)
     run_id, seg, _, _, tau, ell = _candidates(runs, table)
     run_lengths = np.array([run.length for run in runs])
@@ -421,7 +430,8 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     length) from the points already taken in the same run, so long runs give
     several spread-out points.  Candidates whose normal push fails (which an
     *in* piece rules out) or whose angular margin is below
-    :math:`\arctan\mu_{pusher}` are dropped.
+    :math:`\arctan\mu_{pusher}` are dropped.  Of more than
+    :data:`MAX_RANKED_RUNS` runs only the longest are ranked.
 
     Parameters
     ----------

@@ -10,7 +10,7 @@ from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import to_fixture
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
-    ArcLengthTable, compute_push_region, point_passes, STATUSES)
+    ArcLengthTable, compute_push_region, point_passes, RegionPiece, STATUSES)
 from seating_planner.ranking import (
     GRID_POINTS, MAGNITUDE_FLOOR, rank_push_points, score_push_point)
 from seating_planner.seating_set import compute_seating_set
@@ -249,3 +249,34 @@ def test_zero_lower_bound_is_floored_and_whole_boundary_run():
         assert p.position_tolerance == pytest.approx(boundary.perimeter)
         if math.isfinite(p.max_impulse):
             assert p.magnitude_tolerance == pytest.approx(-math.log(MAGNITUDE_FLOOR))
+
+
+def test_only_the_longest_runs_are_ranked_when_there_are_very_many():
+    import dataclasses
+    from seating_planner import ranking
+    problem, target, region, _ = planned('egg', 'seating', 0.0)
+    boundary, pose = problem.part.boundary, problem.part.pose
+    # Cut every IN piece into 240 sub-pieces, every other one kept IN (subsets of IN are IN),
+    # with lengths growing along the piece: many more runs than MAX_RANKED_RUNS.
+    pieces, runs = [], []
+    for piece in region.pieces:
+        if piece.status != 'in':
+            pieces.append(piece)
+            continue
+        edges = piece.tau0 + (piece.tau1 - piece.tau0) * np.linspace(0.0, 1.0, 241) ** 2
+        for k in range(240):
+            sub = RegionPiece(piece.segment, float(edges[k]), float(edges[k + 1]),
+                              'in' if k % 2 else 'out',
+                              boundary.arc_length(piece.segment, edges[k], edges[k + 1]))
+            pieces.append(sub)
+            if sub.status == 'in':
+                runs.append(sub)
+    many = dataclasses.replace(region, pieces=tuple(pieces), tree=None)
+    assert len(runs) > ranking.MAX_RANKED_RUNS
+    points = rank_push_points(boundary, pose, target, many, 0.0, 10 ** 6)
+    longest = sorted(runs, key=lambda p: -p.arc_length)[:ranking.MAX_RANKED_RUNS]
+    shortest_kept = min(p.arc_length for p in longest)
+    assert points
+    for point in points:
+        [home] = [p for p in runs if p.segment == point.segment and p.tau0 <= point.tau <= p.tau1]
+        assert home.arc_length >= shortest_kept
