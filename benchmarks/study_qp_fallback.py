@@ -9,8 +9,9 @@ valid fixture the seating set's least-effort impulse is solved three ways:
 a warm-started :class:`MinEffortSolver` (as the node does), OSQP alone
 (a fresh solver that does not fall back), and the NNLS least-distance
 solution (:func:`least_distance_impulse`).  Printed: the OSQP failures by
-status, how many the fallback rescued, and the largest difference between
-the OSQP and NNLS impulses where both solved.  Run with
+status, how many the fallback rescued, the largest difference between
+the OSQP and NNLS impulses where both solved, and the time per solve of
+both on the default fixture.  Run with
 ``.venv/bin/python benchmarks/study_qp_fallback.py [--fixtures 3000]``.
 """
 
@@ -21,6 +22,7 @@ import os
 from pathlib import Path
 import platform
 import sys
+import time
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'test'))
@@ -88,6 +90,19 @@ def main(argv=None) -> int:
     for status, value in failures.most_common():
         print(f'    OSQP: {status}: {value}')
     print(f'  largest |OSQP - NNLS| / (1 + |NNLS|) where both solved: {largest:.3g}')
+    # Time per solve on the default fixture, same run: warm OSQP against NNLS.
+    seating = compute_seating_set(example2_fixel_problem(), stability=False)
+    s, mass = seating.seating_set, seating.model.M
+    solver = MinEffortSolver()
+    solver.solve(s, mass)
+    for name, solve in (('warm OSQP', lambda: solver.solve(s, mass)),
+                        ('NNLS', lambda: least_distance_impulse(s.A, s.b, mass))):
+        times = []
+        for _ in range(2000):
+            start = time.perf_counter()
+            solve()
+            times.append(time.perf_counter() - start)
+        print(f'  {name:9s} per solve, default fixture: median {np.median(times) * 1e6:.1f} us')
     return 0
 
 
