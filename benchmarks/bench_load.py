@@ -168,12 +168,7 @@ def stream(executor, node, clients, args) -> dict:
     next_switch = start + args.fixels_period
     i = 0
     while pending:
-        target = start + i * period
-        while True:
-            remaining = target - time.perf_counter()
-            if remaining <= 0:
-                break
-            executor.spin_once(timeout_sec=remaining)
+        rh.spin_until_time(executor, start + i * period)
         if time.perf_counter() >= next_switch:
             publish_fixture(1 - switches[-1][1])
             next_switch += args.fixels_period

@@ -216,12 +216,7 @@ def bench_stream(executor, node, seconds: float, rate: float = 100.0) -> dict:
     x, y, theta = INPUT['pose']
     start = time.perf_counter()
     for i in range(count):
-        target = start + i * period
-        while True:
-            remaining = target - time.perf_counter()
-            if remaining <= 0:
-                break
-            executor.spin_once(timeout_sec=remaining)
+        rh.spin_until_time(executor, start + i * period)
         stamp_ns = time.time_ns()
         stamp = TimeMsg(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
         msg = rh.pose_stamped((x + 1e-5 * (i % 201 - 100), y, theta), stamp)

@@ -89,7 +89,7 @@ from seating_planner.geometry import Boundary
 from seating_planner.model import as_scalar, Part, problem_from_fixels
 from seating_planner.planner import Planner
 from seating_planner.scenario import (
-    check_fixels, check_magnitude, check_part, check_range, MAX_FRICTION, PusherConfig,
+    check_fixels, check_magnitude, INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, PusherConfig,
     PushRegionConfig, Scenario, TIME_STEP_RANGE)
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
@@ -126,10 +126,10 @@ def _range(low: float, high: float) -> Dict[str, list]:
 #: Example 2 and equal config/seating_planner.yaml (checked by test/test_ros_node.py).
 PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
     ('part.mass', 1.0, ParameterType.PARAMETER_DOUBLE,
-     'Mass of the part [kg], > 0.', _range(1e-9, 1e9)),
+     'Mass of the part [kg], > 0.', _range(*MASS_RANGE)),
     ('part.inertia', 1.0, ParameterType.PARAMETER_DOUBLE,
      'Moment of inertia of the part about its centre of mass [kg m^2], > 0.',
-     _range(1e-12, 1e12)),
+     _range(*INERTIA_RANGE)),
     ('part.boundary.kind', 'polygon', ParameterType.PARAMETER_STRING,
      "Kind of the part boundary: 'polygon' or 'bspline' (closed uniform cubic B-spline).",
      {'additional_constraints': "one of 'polygon', 'bspline'"}),
@@ -145,11 +145,13 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      'checks of a boundary and the casting of the fixel rays grow with it.',
      {'integer_range': [IntegerRange(from_value=3, to_value=100000, step=1)]}),
     ('time_step', 1.0, ParameterType.PARAMETER_DOUBLE,
-     'Time step h of the seating model [s], > 0.', _range(1e-9, 1e6)),
+     'Time step h of the seating model [s], > 0.', _range(*TIME_STEP_RANGE)),
     ('default_fixel_friction', 0.1, ParameterType.PARAMETER_DOUBLE,
-     'Coulomb friction used for a fixel whose friction is NaN [-].', _range(0.0, 100.0)),
+     'Coulomb friction used for a fixel whose friction is NaN [-].',
+     _range(0.0, MAX_FRICTION)),
     ('pusher.friction', 0.0, ParameterType.PARAMETER_DOUBLE,
-     'Coulomb friction between the pusher and the part [-].', _range(0.0, 100.0)),
+     'Coulomb friction between the pusher and the part [-].',
+     _range(0.0, MAX_FRICTION)),
     ('push_region.resolution', 0.01, ParameterType.PARAMETER_DOUBLE,
      'Boundary pieces shorter than this arc length are not split further [m], at least '
      f'{MIN_RESOLUTION:g}.', _range(MIN_RESOLUTION, 1e6)),
@@ -254,6 +256,10 @@ class NodeConfig:
             A value is invalid; ``field`` is the parameter name.
 
         """
+        # The descriptor ranges are the plan's own (scenario.MASS_RANGE, TIME_STEP_RANGE,
+        # MAX_FRICTION, ...), applied exactly: rclpy's check lets a value through within a
+        # relative 1e-9 or so of a bound (time_step 1e6 + 0.001 was accepted, and every
+        # plan then refused it).
         for name, value in values.items():
             reason = outside_range(name, value)
             if reason is not None:
@@ -271,17 +277,10 @@ class NodeConfig:
         check_magnitude(points[np.isfinite(points)], 'part.boundary.points')
         boundary = Boundary(kind=values['part.boundary.kind'], points=points.reshape(-1, 2))
         part = Part(mass=values['part.mass'], inertia=values['part.inertia'], boundary=boundary)
-        # The ranges every plan checks (scenario.check_limits), here already: rclpy's own
-        # range check of a descriptor lets a value through within a relative 1e-9 or so
-        # of its bound (time_step 1e6 + 0.001 was accepted and every plan then refused).
-        check_part(part)
         time_step = as_scalar(values['time_step'], 'time_step', minimum=0.0, strict=True)
-        check_range(time_step, 'time_step', *TIME_STEP_RANGE)
         default_friction = as_scalar(values['default_fixel_friction'], 'default_fixel_friction',
                                      minimum=0.0)
-        check_magnitude(default_friction, 'default_fixel_friction', MAX_FRICTION)
         pusher = PusherConfig(friction=values['pusher.friction'])
-        check_magnitude(pusher.friction, 'pusher.friction', MAX_FRICTION)
         frame = values['fixture_frame']
         if not isinstance(frame, str) or not frame:
             raise InvalidInputError('must be a non-empty frame name', field='fixture_frame')

@@ -145,6 +145,15 @@ def kill(process: subprocess.Popen) -> None:
     process.wait(timeout=30)
 
 
+def spin_until_time(executor, when: float) -> None:
+    """Spin ``executor`` until ``time.perf_counter()`` reaches ``when`` (paced publishing)."""
+    while True:
+        remaining = when - time.perf_counter()
+        if remaining <= 0:
+            return
+        executor.spin_once(timeout_sec=remaining)
+
+
 #: A request unanswered for this long is sent again [s] (see :func:`call`).
 RESEND_AFTER = 3.0
 
