@@ -51,6 +51,7 @@ def plan_to_dict(result: PlanResult) -> dict:
         'seating_set': seating.seating_set.to_dict(),
         'stable_seating_set': seating.stable_seating_set.to_dict(),
         'frictional_stable_seating_set': seating.frictional_stable_seating_set.to_dict(),
+        'force_closure': seating.force_closure,
         'min_effort_impulse': result.min_effort.impulse.tolist(),
         'min_effort_cost': result.min_effort.cost,
         'end_velocity': seating.nu_plus.tolist(),
@@ -108,8 +109,11 @@ def format_summary(result: PlanResult) -> str:
         if st.empty:
             lines.append('  empty: no seating impulse keeps the part seated when held')
             continue
+        if st is seating.frictional_stable_seating_set and seating.force_closure:
+            lines.append('  force closure: the friction cones balance every wrench, '
+                         'so this is the seating set itself')
         for v in st.vertices:
-            lines.append(f'  vertex      {_fmt(v)}')
+            lines.append(f'  {"vertex" if st.pointed else "point":<11} {_fmt(v)}')
         for g in st.generators:
             lines.append(f'  ray         {_fmt(g)}')
     effort = result.min_effort

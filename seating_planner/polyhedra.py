@@ -167,6 +167,14 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     r"""
     Facet normals of a full-dimensional cone, :math:`\operatorname{cone}(G) = \{x: N x \ge 0\}`.
 
+    Every facet of a full-dimensional cone in :math:`\mathbb{R}^d`, d <= 3, is
+    spanned by d - 1 independent generators lying on it, so the candidates are
+    the normals of (d-1)-subsets of generators that support all of them.  The
+    cone need not be pointed: a wedge that contains a line (two facets), a
+    half-space (one facet) and the whole space (no facet, when the generators
+    positively span :math:`\mathbb{R}^d`, as the friction-cone edges of a
+    fixture in force closure do) are all returned correctly.
+
     Parameters
     ----------
     generators : numpy.ndarray
@@ -175,13 +183,12 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Shape ``(k, d)``, unit inward facet normals.
+        Shape ``(k, d)``, unit inward facet normals; ``k = 0`` for the whole space.
 
     Raises
     ------
     DegenerateFixtureError
-        The cone is not full-dimensional (the generators span less than R^d)
-        or not pointed enough to have facets (it is the whole space).
+        The cone is not full-dimensional (the generators span less than R^d).
 
     """
     gens = _unit_rows(np.asarray(generators, dtype=float))
@@ -191,9 +198,34 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
     normals = _supporting(_subset_normals(gens), gens)
-    if not len(normals):
-        raise DegenerateFixtureError('the cone has no facet: it is the whole space')
-    return _dedupe_rows(normals)
+    return _dedupe_rows(normals).reshape(-1, d)
+
+
+def lineality_split(a_mat: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    r"""
+    Split R^d into the lineality space of ``{p : A p >= b}`` and its complement.
+
+    The lineality space is :math:`L = \{x : A x = 0\}` (the lines a non-empty
+    set contains).  The set is pointed (has vertices) exactly when L = {0}.
+
+    Parameters
+    ----------
+    a_mat : numpy.ndarray
+        ``(k, d)`` rows of norm about 1 (``k = 0``: the whole space).
+
+    Returns
+    -------
+    lineality, complement : numpy.ndarray
+        ``(d, l)`` and ``(d, d - l)`` orthonormal bases (columns) of L and of
+        its orthogonal complement (singular values above 1e-9 count).
+
+    """
+    k, d = a_mat.shape
+    if k == 0:
+        return np.eye(d), np.zeros((d, 0))
+    _, sv, vt = np.linalg.svd(a_mat)
+    rank = int(np.count_nonzero(sv > 1e-9 * max(float(sv[0]), 1e-300)))
+    return vt[rank:].T.copy(), vt[:rank].T.copy()
 
 
 def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
@@ -307,13 +339,27 @@ class ImpulseSet:
     b : numpy.ndarray
         ``(k,)``.
     vertices : numpy.ndarray
-        ``(v, d)``; the single apex for a translated cone; sorted by
-        kinetic-energy cost when a mass matrix is given to :meth:`from_h`;
-        no rows when the set is empty or contains a line (not pointed).
+        ``(v, d)`` points of a V-representation, :math:`S = \operatorname{conv}(V)
+        + \operatorname{cone}(R)`.  For a pointed set (:attr:`pointed`) they
+        are its vertices: the single apex for a translated cone; sorted by
+        kinetic-energy cost when a mass matrix is given to :meth:`from_h`.  A
+        set that contains a line has no vertex: then one point of the set (the
+        apex of a translated cone; from :meth:`from_h` the vertex of its
+        intersection with the complement of the lineality space).  No rows
+        when the set is empty.
     generators : numpy.ndarray
-        ``(g, d)`` extreme rays of the recession cone.
+        ``(g, d)`` generators R of the recession cone: its extreme rays for a
+        pointed set from :meth:`from_h`, the given generators of a translated
+        cone; a set that contains a line also has both directions of a basis
+        of its lineality space among them.
     empty : bool
         True when no impulse satisfies the inequalities.
+
+    Notes
+    -----
+    The unusual sets are represented exactly: the whole space has no row in
+    ``A`` (margin +inf, every ray meets it from t = 0), a half-space one row,
+    a wedge two rows whose planes share a line.
 
     """
 
@@ -333,12 +379,26 @@ class ImpulseSet:
         """Return the first vertex (the apex of a translated cone), ``None`` when empty."""
         return None if self.empty or len(self.vertices) == 0 else self.vertices[0]
 
+    @property
+    def whole_space(self) -> bool:
+        """Return whether the set is all of R^d (no inequality)."""
+        return not self.empty and len(self.A) == 0
+
+    @property
+    def pointed(self) -> bool:
+        """Return whether the set has vertices: non-empty and ``A`` of rank d (no line inside)."""
+        return not self.empty and lineality_split(self.A)[0].shape[1] == 0
+
     def margin(self, p: np.ndarray) -> np.ndarray:
-        r"""Return the signed distance inside, :math:`\min_i (A_i p - b_i)`, for ``(..., d)``."""
+        r"""
+        Return the signed distance inside, :math:`\min_i (A_i p - b_i)`, for ``(..., d)``.
+
+        +inf for the whole space, -inf for the empty set.
+        """
         p = np.asarray(p, dtype=float)
         if self.empty:
             return np.full(p.shape[:-1], -np.inf)
-        return np.min(p @ self.A.T - self.b, axis=-1)
+        return np.min(p @ self.A.T - self.b, axis=-1, initial=np.inf)
 
     def contains(self, p: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         """Whether each impulse of shape ``(..., d)`` lies in the set (within ``tol``)."""
@@ -362,8 +422,9 @@ class ImpulseSet:
         Returns
         -------
         t_min, t_max : numpy.ndarray
-            Shape ``(...)``; ``t_max = inf`` for a half line; empty intervals
-            have ``t_min > t_max`` (``t_min = inf``, ``t_max = -inf``).
+            Shape ``(...)``; ``t_max = inf`` for a half line (``[0, inf)`` for
+            every direction of the whole space); empty intervals have
+            ``t_min > t_max`` (``t_min = inf``, ``t_max = -inf``).
 
         """
         g = np.asarray(directions, dtype=float)
@@ -376,8 +437,8 @@ class ImpulseSet:
         neg = ag < -tol
         with np.errstate(divide='ignore', invalid='ignore'):
             ratio = self.b / ag
-        lower = np.maximum(np.where(pos, ratio, -np.inf).max(axis=-1), 0.0)
-        upper = np.where(neg, ratio, np.inf).min(axis=-1)
+        lower = np.maximum(np.where(pos, ratio, -np.inf).max(axis=-1, initial=-np.inf), 0.0)
+        upper = np.where(neg, ratio, np.inf).min(axis=-1, initial=np.inf)
         bad = lower > upper
         blocking = self.b > TOL * (1.0 + np.abs(self.b))
         if blocking.any():      # a facet with b > 0 that the ray runs parallel to
@@ -420,10 +481,13 @@ class ImpulseSet:
         b_vec = b_vec / norms
         rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1))
         a_mat, b_vec = rows[:, :d], rows[:, d]
+        lineality, complement = lineality_split(a_mat)
+        if lineality.shape[1]:
+            return cls._with_lineality(a_mat, b_vec, lineality, complement, cost)
         vertices = enumerate_vertices(a_mat, b_vec)
         rays = extreme_rays(a_mat)
         if len(vertices) == 0:
-            # Either empty or not pointed (it contains a line): an LP decides.
+            # Pointed, so empty (up to rounding: an LP decides).
             feasible = linprog(np.zeros(d), A_ub=-a_mat, b_ub=-b_vec, bounds=[(None, None)] * d,
                                method='highs')
             if feasible.status != 0:
@@ -432,7 +496,12 @@ class ImpulseSet:
                 arr.setflags(write=False)
             return cls(A=a_mat, b=b_vec, vertices=vertices, generators=rays, empty=False)
         keep = _facet_rows(a_mat, b_vec, vertices, rays)
-        a_mat, b_vec = a_mat[keep], b_vec[keep]
+        return cls._finish(a_mat[keep], b_vec[keep], vertices, rays, cost)
+
+    @classmethod
+    def _finish(cls, a_mat: np.ndarray, b_vec: np.ndarray, vertices: np.ndarray,
+                rays: np.ndarray, cost: Optional[np.ndarray]) -> 'ImpulseSet':
+        """Order the vertices by cost, freeze the arrays and build the set."""
         if cost is not None and len(vertices) > 1:
             energy = np.einsum('ij,jk,ik->i', vertices, cost, vertices)
             vertices = vertices[np.argsort(energy, kind='stable')]
@@ -441,8 +510,54 @@ class ImpulseSet:
         return cls(A=a_mat, b=b_vec, vertices=vertices, generators=rays, empty=False)
 
     @classmethod
+    def _with_lineality(cls, a_mat: np.ndarray, b_vec: np.ndarray, lineality: np.ndarray,
+                        complement: np.ndarray, cost: Optional[np.ndarray]) -> 'ImpulseSet':
+        r"""
+        Build a set that contains a line, :math:`S = L \oplus (S \cap L^\perp)`.
+
+        Every row of A is orthogonal to L, so in coordinates y of
+        :math:`L^\perp` (``x = Q y``) the rows ``A Q`` keep unit length and
+        :math:`S \cap L^\perp = \{y : A Q y \ge b\}` is pointed: its
+        vertices, extreme rays and facets are found there, and the basis of L
+        is added to the rays with both signs.
+        """
+        d = a_mat.shape[1]
+        both = np.vstack([lineality.T, -lineality.T])
+        r = complement.shape[1]
+        if r == 0:      # no inequality left: the whole space
+            return cls._finish(np.zeros((0, d)), np.zeros(0), np.zeros((1, d)), both, cost)
+        aq = a_mat @ complement                                           # (k, r)
+        y_vertices = enumerate_vertices(aq, b_vec)
+        if len(y_vertices) == 0:
+            return cls._empty(d)
+        if r == 1:
+            col = aq[:, 0]
+            y_rays = np.array([[s] for s in (1.0, -1.0)
+                               if np.all(s * col >= -TOL)]).reshape(-1, 1)
+            on = np.abs(y_vertices @ aq.T - b_vec) <= 1e-8 * (1.0 + np.abs(b_vec))
+            keep = np.logical_or.reduce(on, axis=0)
+        else:
+            y_rays = extreme_rays(aq)
+            keep = _facet_rows(aq, b_vec, y_vertices, y_rays)
+        vertices = y_vertices @ complement.T
+        rays = np.vstack([y_rays @ complement.T, both])
+        return cls._finish(a_mat[keep], b_vec[keep], vertices, rays, cost)
+
+    @classmethod
     def translated_cone(cls, apex: np.ndarray, generators: np.ndarray) -> 'ImpulseSet':
-        """Return the set ``apex + cone(generators)`` (generators kept as given, unnormalised)."""
+        """
+        Return the set ``apex + cone(generators)`` (generators kept as given, unnormalised).
+
+        ``vertices`` is the apex alone: the vertex of a pointed cone, and for a
+        cone that contains a line (a wedge, a half-space, the whole space: see
+        :func:`cone_facets`) the point from which the generators span the set.
+
+        Raises
+        ------
+        DegenerateFixtureError
+            The generators span less than R^d (the set is flat).
+
+        """
         apex = np.array(apex, dtype=float)
         gens = np.array(generators, dtype=float)
         d = apex.shape[0]
@@ -474,9 +589,16 @@ class ImpulseSet:
                                  np.concatenate([self.b, other.b]), cost=cost)
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary: ``A`` (rows), ``b``, ``apex``, ``vertices``, ``generators``."""
+        """
+        JSON-ready dictionary: ``A`` (rows), ``b``, ``apex``, ``vertices``, ``generators``...
+
+        Also ``pointed`` (``vertices`` are vertices; otherwise one point of a
+        set that contains a line) and ``whole_space`` (no inequality).
+        """
         apex = self.apex
         return {
+            'pointed': bool(self.pointed),
+            'whole_space': bool(self.whole_space),
             'A': self.A.tolist(),
             'b': self.b.tolist(),
             'apex': None if apex is None else apex.tolist(),

@@ -36,7 +36,10 @@ cone), are intersected with S:
 * frictional, :math:`-\operatorname{cone}(W_{n,i} \pm \mu_i W_{t,i})`: balanced
   by forces inside the friction cones (larger).
 
-Both use the contact points at the seated configuration.
+Both use the contact points at the seated configuration.  When the friction
+cone edges positively span the wrench space the seated fixture is in force
+closure: the frictional cone is the whole space and the frictional stable
+seating set is S itself (``force_closure``; doc/theory.md).
 """
 
 from dataclasses import dataclass
@@ -126,6 +129,11 @@ class SeatingSetResult:
         The discrete-time model it was built from.
     elapsed : float
         Computation time [s].
+    force_closure : bool or None
+        The friction-cone edges at the seated contacts positively span the
+        wrench space, so the frictional stability cone is the whole space and
+        ``frictional_stable_seating_set`` equals ``seating_set``; None when
+        stability was not requested.
 
     """
 
@@ -140,6 +148,7 @@ class SeatingSetResult:
     paper_form_reason: str
     model: DiscreteModel
     elapsed: float
+    force_closure: Optional[bool] = None
 
     def normal_impulses(self, p_ext: np.ndarray) -> np.ndarray:
         r"""
@@ -206,16 +215,24 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
 
 
 def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet,
-                 frictional: bool = True) -> Tuple[ImpulseSet, Optional[ImpulseSet]]:
-    """Return the conservative and the frictional (None unless asked) stable seating sets."""
+                 frictional: bool = True) -> Tuple[ImpulseSet, Optional[ImpulseSet], bool]:
+    """
+    Return the conservative and the frictional (None unless asked) stable seating sets.
+
+    The third value says whether the seated fixture is in force closure.
+    """
     seated_points = np.array([c.seated_point for c in problem.contacts], dtype=float)
     normals = np.array([c.normal for c in problem.contacts], dtype=float)
     conservative, frictional_cone = _stability_cones(
         seated_points.tobytes(), normals.tobytes(), np.asarray(model.mu, dtype=float).tobytes(),
         model.dof)
     cost = model.M_inv
+    closure = frictional_cone.whole_space
+    if not frictional:
+        return seating.intersect(conservative, cost=cost), None, closure
+    # In force closure S ∩ R^d is S itself.
     return (seating.intersect(conservative, cost=cost),
-            seating.intersect(frictional_cone, cost=cost) if frictional else None)
+            seating if closure else seating.intersect(frictional_cone, cost=cost), closure)
 
 
 @functools.lru_cache(maxsize=64)
@@ -224,8 +241,11 @@ def _stability_cones(seated_points: bytes, normals: bytes, mu: bytes, dof: int
     """
     Return the conservative and the frictional stability cones (eqs 25-27).
 
-    They depend on the seated contacts only, not on the pose, so they are
-    memoised on the values (arrays passed as bytes).
+    The conservative cone is simplicial (W_n regular); the frictional one, of
+    2 n_c edges, may be a wedge, a half-space or, in force closure, the whole
+    space (:func:`seating_planner.polyhedra.cone_facets`).  They depend on the
+    seated contacts only, not on the pose, so they are memoised on the values
+    (arrays passed as bytes).
     """
     seated = np.frombuffer(seated_points, dtype=float).reshape(-1, 2)
     nrm = np.frombuffer(normals, dtype=float).reshape(-1, 2)
@@ -292,9 +312,9 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
         raise DegenerateFixtureError(
             f'the seating cone is degenerate: {exc.message} (friction makes the contact '
             'impulses linearly dependent)', field='contacts') from exc
-    stable = stable_frictional = None
+    stable = stable_frictional = closure = None
     if stability:
-        stable, stable_frictional = _stable_sets(problem, model, seating, frictional)
+        stable, stable_frictional, closure = _stable_sets(problem, model, seating, frictional)
     if np.all(signs != 0):
         paper = _paper_form(model, signs)
         reason = ''
@@ -310,7 +330,7 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
         frictional_stable_seating_set=stable_frictional, nu_plus=nu_plus,
         tangential_velocity=v_t, sliding=signs, generator_contacts=tuple(labels),
         paper_form=paper, paper_form_reason=reason, model=model,
-        elapsed=time.perf_counter() - start)
+        elapsed=time.perf_counter() - start, force_closure=closure)
 
 
 @dataclass(frozen=True)
@@ -398,6 +418,9 @@ class MinEffortSolver:
         -------
         MinEffortResult
 
+        The whole space (no inequality, e.g. a seated part in force closure
+        whose contacts all stick) gives the zero impulse without a solve.
+
         Raises
         ------
         SolverError
@@ -412,6 +435,12 @@ class MinEffortSolver:
         a_mat = np.asarray(impulse_set.A, dtype=float)
         b_vec = np.asarray(impulse_set.b, dtype=float)
         m_inv = np.diag(1.0 / np.diag(mass_matrix))
+        if not len(b_vec):
+            x = np.zeros(a_mat.shape[1])
+            x.setflags(write=False)
+            return MinEffortResult(impulse=x, cost=0.0, status='solved (no constraint)',
+                                   iterations=0, residual=0.0, warm_started=False,
+                                   solve_time=time.perf_counter() - start)
         upper = np.full(len(b_vec), np.inf)
         key = (a_mat.shape, tuple(np.diag(m_inv)))
         warm = self._solver is not None and self._shape == key

@@ -8,6 +8,7 @@ from problems import (example1, example2, example2_fixel_problem, EXAMPLE2_KINVP
 import pytest
 from seating_planner.errors import DegenerateFixtureError, SolverError
 from seating_planner.model import build_model, Contact, Part, Problem
+from seating_planner.nonuniqueness import classify_impulse
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.seating_set import (
     compute_seating_set, least_distance_impulse, MinEffortSolver)
@@ -352,3 +353,62 @@ def test_report_nonuniqueness_count():
     print(f'Lemke reached a non-seating solution for {STATS["disagreements"]} of '
           f'{STATS["trials"]} inside impulses ({100 * rate:.1f}%)')
     assert rate < 0.25
+
+
+def _issue10_fixture(mu: float, gaps=(0.002, 0.004, 0.001)) -> Problem:
+    """Return the three-fixel fixture of issue 10 (in force closure from friction 0.2 on)."""
+    part = Part(mass=1.0, inertia=0.01, velocity=(0.0, 0.0, 0.0))
+    contacts = [Contact(r, n, g, mu) for r, n, g in zip(
+        ((-0.1, 0.0), (0.0, -0.1), (0.08, 0.06)), ((1.0, 0.0), (0.0, 1.0), (-0.6, -0.8)), gaps)]
+    return Problem(part, contacts, time_step=0.1)
+
+
+def test_force_closure_fixture_has_the_seating_set_as_frictional_stable_set():
+    low = compute_seating_set(_issue10_fixture(0.1))
+    assert low.force_closure is False
+    assert len(low.frictional_stable_seating_set.A) > len(low.seating_set.A) - 3
+    result = compute_seating_set(_issue10_fixture(0.3))
+    assert result.force_closure is True
+    s, fric = result.seating_set, result.frictional_stable_seating_set
+    assert fric is s
+    # Independently: the six friction-cone edges at the seated contacts positively span
+    # R^3 (x = E w, w >= 0 is feasible for each of +-e_k).
+    from scipy.optimize import linprog
+    n = np.array([[1.0, 0.0], [0.0, 1.0], [-0.6, -0.8]])
+    r = np.array([[-0.1, 0.0], [0.0, -0.1], [0.08, 0.06]])
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    w_n = np.vstack([n.T, r[:, 0] * n[:, 1] - r[:, 1] * n[:, 0]])
+    w_t = np.vstack([t.T, r[:, 0] * t[:, 1] - r[:, 1] * t[:, 0]])
+    edges = np.hstack([w_n + 0.3 * w_t, w_n - 0.3 * w_t])
+    for x in np.vstack([np.eye(3), -np.eye(3)]):
+        assert linprog(np.zeros(6), A_eq=edges, b_eq=x, bounds=[(0, None)] * 6).status == 0
+    # Impulses of S far outside the conservative cone stay seated when held: the friction
+    # balances them.
+    rng = np.random.default_rng(4)
+    problem = _issue10_fixture(0.3)
+    held = 0
+    for _ in range(10):
+        p = s.apex + rng.exponential(1.0, size=3) @ s.generators
+        held += _hold(problem, p / problem.time_step, steps=5)
+    assert held == 10
+
+
+def test_seated_part_in_force_closure_has_the_whole_space_as_seating_set():
+    # At rest with every gap closed, every contact sticks (both friction edges) and with
+    # friction 2 the six edges positively span R^3: every impulse keeps the part seated.
+    problem = _issue10_fixture(2.0, gaps=(0.0, 0.0, 0.0))
+    result = compute_seating_set(problem)
+    s = result.seating_set
+    assert s.whole_space and not s.pointed and len(s.generators) == 6
+    assert result.force_closure and result.frictional_stable_seating_set is s
+    assert result.stable_seating_set.pointed
+    rng = np.random.default_rng(2)
+    for p in rng.normal(size=(10, 3)):
+        # Some LCP solution seats the part (Lemke may find another: the LCP is not a
+        # P-matrix one, see seating_planner.nonuniqueness).
+        assert s.contains(p)
+        assert classify_impulse(problem, p).label in ('certain', 'ambiguous')
+    t_min, t_max = s.ray_intervals(rng.normal(size=(4, 3)))
+    assert np.all(t_min == 0.0) and np.all(np.isinf(t_max))
+    effort = MinEffortSolver().solve(s, problem.part.mass_matrix)
+    assert effort.cost == 0.0 and np.all(effort.impulse == 0.0)
