@@ -246,6 +246,23 @@ def _yaml_parameters(path: Path) -> dict:
     return read_params_file(path)
 
 
+def library_problem(pose_msg, fixel_msgs, **parameters):
+    """
+    Return ``(problem, values, fixels)``: the library's problem for a node input.
+
+    The values are config/seating_planner.yaml updated by ``parameters`` (dots
+    written as ``__``); see :func:`library_plan`.
+    """
+    values = yaml_parameters()
+    values.update({k.replace('__', '.'): v for k, v in parameters.items()})
+    points = np.array(values['part.boundary.points'], dtype=float).reshape(-1, 2)
+    boundary = Boundary(kind=values['part.boundary.kind'], points=points)
+    part = Part(mass=values['part.mass'], inertia=values['part.inertia'],
+                velocity=(0.0, 0.0, 0.0), pose=ma.pose_from_msg(pose_msg), boundary=boundary)
+    fixels = ma.fixels_from_msgs(fixel_msgs, 'fixels', values['default_fixel_friction'])
+    return problem_from_fixels(part, fixels, values['time_step']), values, fixels
+
+
 def library_plan(pose_msg, fixel_msgs, max_push_points: int = 0, **parameters):
     """
     Plan the same input as the node would, with the library alone and a fresh Planner.
@@ -255,14 +272,7 @@ def library_plan(pose_msg, fixel_msgs, max_push_points: int = 0, **parameters):
     (dots written as ``__``); the messages are converted by the same adapters
     as in the node, so the numbers fed to the library are identical.
     """
-    values = yaml_parameters()
-    values.update({k.replace('__', '.'): v for k, v in parameters.items()})
-    points = np.array(values['part.boundary.points'], dtype=float).reshape(-1, 2)
-    boundary = Boundary(kind=values['part.boundary.kind'], points=points)
-    part = Part(mass=values['part.mass'], inertia=values['part.inertia'],
-                velocity=(0.0, 0.0, 0.0), pose=ma.pose_from_msg(pose_msg), boundary=boundary)
-    fixels = ma.fixels_from_msgs(fixel_msgs, 'fixels', values['default_fixel_friction'])
-    problem = problem_from_fixels(part, fixels, values['time_step'])
+    problem, values, fixels = library_problem(pose_msg, fixel_msgs, **parameters)
     region = PushRegionConfig(
         resolution=values['push_region.resolution'],
         max_push_points=max_push_points or values['push_region.max_push_points'],

@@ -11,7 +11,9 @@ namespace so that no test talks to another's node):
   field the node must refuse first (STATUS_INVALID_INPUT, the message starts
   with that field); every other case must get exactly the library's answer
   (status, message and plan).  After every refused case the next valid call
-  is checked against the library.
+  is checked against the library.  A DEGENERATE_FIXTURE answer counts only
+  where the independent criterion of test/independent.py (singular values of
+  W_n, rank of the seating cone's generators) agrees.
 * ``part_pose`` and ``fixels`` on their topics, with empty, wrong, very long
   and non-ASCII frame ids and old, zero and future stamps, planned from the
   topics (service and ``~/plan_result``).
@@ -24,7 +26,8 @@ Library entry points (``scenario_from_dict`` with ``Planner.plan``, and the
 CLI's ``main``) under mutated scenario dicts: only ``SeatingPlannerError``
 subclasses (the CLI: exit 0 or 2), never another exception, a NaN in a
 result, or a call longer than :data:`HANG_GUARD` (a hang guard, not a
-performance target).
+performance target); a degenerate fixture only where the independent
+criterion agrees.
 
 ``tools/fuzz.py`` (``make fuzz``) runs the same strategies for longer.
 """
@@ -46,6 +49,7 @@ from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
+import independent as ind
 import msg_adapters as ma
 import numpy as np
 import pytest
@@ -55,7 +59,7 @@ from rclpy.qos import QoSProfile
 from rclpy.time import Duration
 import ros_helpers as rh
 from seating_planner import cli
-from seating_planner.errors import SeatingPlannerError, SolverError
+from seating_planner.errors import DegenerateFixtureError, SeatingPlannerError, SolverError
 from seating_planner.model import UNIT_TOLERANCE
 from seating_planner.planner import Planner
 from seating_planner.ros_node import DEFAULTS, MIN_RESOLUTION, PARAMETERS, SeatingPlannerNode
@@ -382,12 +386,41 @@ def assert_refused(msg, status: int, field: str) -> None:
     assert msg.seating_set.empty and len(msg.push_points) == 0
 
 
-def library_answer(pose: Pose7, fixels, max_push_points: int = 0, **parameters):
+def independent_verdict(problem) -> Optional[str]:
+    """
+    Return test/independent.py's verdict on ``problem``: None when it calls the fixture regular.
+
+    The criterion shares no code with the library: the singular values of W_n
+    (now and seated) and of the seating cone's generators, built from the
+    problem's contact points, normals, gaps and frictions.
+    """
+    part = problem.part
+    contacts = problem.contacts
+    return ind.build([c.point for c in contacts], [c.normal for c in contacts],
+                     [c.gap for c in contacts], [c.friction for c in contacts], part.mass,
+                     part.inertia if part.kind == 'body' else None, part.velocity,
+                     problem.time_step, seated_points=[c.seated_point for c in contacts]).verdict
+
+
+def assert_degenerate_confirmed(problem, exc, counts: Optional[Counter]) -> None:
+    """Assert that the independent criterion agrees with a DEGENERATE_FIXTURE answer; count it."""
+    verdict = independent_verdict(problem)
+    assert verdict is not None, \
+        f'DEGENERATE_FIXTURE for a fixture test/independent.py calls regular: {exc}'
+    if counts is not None:
+        counts['degenerate_confirmed' if verdict.startswith('degenerate')
+               else 'degenerate_too_close_to_call'] += 1
+
+
+def library_answer(pose: Pose7, fixels, max_push_points: int = 0,
+                   counts: Optional[Counter] = None, **parameters):
     """
     Return the library's outcome ``(status, PlanResult or None, message)`` for an input.
 
     A solver failure gives status None (see :func:`check_answer`); any exception other
-    than a ``SeatingPlannerError`` is a library bug and propagates.
+    than a ``SeatingPlannerError`` is a library bug and propagates.  A degenerate-fixture
+    answer counts only where the independent criterion agrees
+    (:func:`assert_degenerate_confirmed`; counted in ``counts``).
     """
     try:
         result = rh.library_plan(pose_msg(pose), fixel_msgs(fixels), max_push_points,
@@ -395,6 +428,9 @@ def library_answer(pose: Pose7, fixels, max_push_points: int = 0, **parameters):
     except SolverError as exc:
         return None, None, str(exc)
     except SeatingPlannerError as exc:
+        if isinstance(exc, DegenerateFixtureError):
+            problem = rh.library_problem(pose_msg(pose), fixel_msgs(fixels), **parameters)[0]
+            assert_degenerate_confirmed(problem, exc, counts)
         return ma.status_for_error(exc), None, ma.error_message(exc)
     return ma.RESULT_STATUS[result.status], result, '' if result.status == 'ok' else \
         result.message
@@ -414,7 +450,8 @@ def check_answer(pose: Pose7, fixels, max_push_points: int, msg, counts: Counter
     if field is not None:
         assert_refused(msg, ma.STATUS_INVALID_INPUT, field)
         return True
-    return compare_with_library(msg, library_answer(pose, fixels, max_push_points), counts)
+    return compare_with_library(msg, library_answer(pose, fixels, max_push_points, counts),
+                                counts)
 
 
 def compare_with_library(msg, outcome, counts: Counter) -> bool:
@@ -540,6 +577,9 @@ def test_fuzzed_requests_get_the_right_status_and_field(request_live):
         assert seen[name] >= 10, (name, dict(seen))
     # only where a fresh planner's solver fails as well (see check_answer)
     assert seen['INTERNAL_ERROR'] <= seen['library_solver_failures'], dict(seen)
+    # every degenerate answer was checked against the independent criterion
+    assert seen['degenerate_confirmed'] + seen['degenerate_too_close_to_call'] == \
+        seen['DEGENERATE_FIXTURE'], dict(seen)
 
 
 class TopicCase(NamedTuple):
@@ -844,8 +884,8 @@ def _check_parameter_result(live: Live, case: ParameterCase, seen: Counter, resu
         assert response.message == '' or 'time budget' in response.message
         seen['budget_runs'] += 1
     else:
-        compare_with_library(response, library_answer(BASE_POSE, BASE_FIXELS, **changed),
-                             seen)
+        compare_with_library(response, library_answer(BASE_POSE, BASE_FIXELS, counts=seen,
+                                                      **changed), seen)
 
 
 def test_fuzzed_parameters_are_refused_with_a_reason_or_applied(parameter_live):
@@ -1069,6 +1109,9 @@ def plan_dict(data):
 def check_library_case(case: ScenarioCase, seen: Counter) -> float:
     """Check one scenario case with the library; return the elapsed time [s]."""
     outcome, elapsed = bounded(plan_dict, case.data)
+    if isinstance(outcome, DegenerateFixtureError):      # the scenario itself loaded
+        assert_degenerate_confirmed(scenario_from_dict(copy.deepcopy(case.data)).problem,
+                                    outcome, seen)
     if isinstance(outcome, SeatingPlannerError):
         seen[type(outcome).__name__] += 1
         assert str(outcome)

@@ -7,7 +7,10 @@ A live in-process node gets ``--requests`` generated ``PlanSeating`` requests
 parameter sets (1 per 50) and library scenarios (``scenario_from_dict`` and
 ``Planner.plan``, 1 per 10).  Every case is checked exactly as in the test
 (right status, the refused field named, the library's plan otherwise, the next
-valid call checked after every refused case).  Hypothesis draws from
+valid call checked after every refused case, a DEGENERATE_FIXTURE answer only
+where the independent criterion of test/independent.py agrees: counted as
+``degenerate_confirmed``, or ``degenerate_too_close_to_call`` within a factor
+100 of its threshold).  Hypothesis draws from
 ``--seed`` (so a run is reproducible) and shrinks a failure to a minimal case,
 which is printed; the exit code is then 1.
 
