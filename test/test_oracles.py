@@ -41,14 +41,13 @@ def _angle_unit(a: float) -> list:
     return [math.cos(a), math.sin(a)]
 
 
-@st.composite
-def fixtures(draw, max_friction: float = 5.0):
+def random_fixture(rng: np.random.Generator, max_friction: float = 5.0) -> dict:
     """
     Return a scenario dict: a body (3 contacts) or a point (2), random geometry and friction.
 
-    Hypothesis draws a seed; the fixture is drawn from numpy's generator with
-    it (so the proportions below hold, which hypothesis' own biased draws
-    would not keep).  Bodies have fixture-like geometry (points around the
+    Drawn from ``rng`` (the strategy :func:`fixtures` draws its seed: so the
+    proportions below hold, which hypothesis' own biased draws would not
+    keep).  Bodies have fixture-like geometry (points around the
     centre of mass, normals inward within 1.2 rad) or arbitrary points and
     normals.
 
@@ -58,7 +57,6 @@ def fixtures(draw, max_friction: float = 5.0):
     stick: the gaps are then chosen so that the end-of-step velocity has no
     tangential component there.
     """
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     point = rng.random() < 0.2
     dof = 2 if point else 3
     high = max_friction if rng.random() < 1.0 / 3.0 else min(1.0, max_friction)
@@ -99,6 +97,12 @@ def fixtures(draw, max_friction: float = 5.0):
     if not point:
         part['inertia'] = inertia
     return {'name': 'oracle', 'time_step': h, 'part': part, 'contacts': contacts}
+
+
+@st.composite
+def fixtures(draw, max_friction: float = 5.0):
+    """Return :func:`random_fixture` for a drawn seed."""
+    return random_fixture(np.random.default_rng(draw(st.integers(0, 2**32 - 1))), max_friction)
 
 
 def _sticking_gaps(points, normals, dof, h, rng, every: bool) -> np.ndarray:
