@@ -533,3 +533,45 @@ def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatc
     assert (built.cone_tests, built.levels) == (cached.cone_tests, cached.levels)
     assert np.array_equal(built.tree.rays, cached.tree.rays)
     assert cached.levels > 4       # the search went past every cap tried here
+
+
+# Sets that contain a line (issue 10): a wedge, a half-space, and a pointed cone of five
+# generators, each translated so that the origin is outside (so cone(S) is not the whole
+# space and the out certificates run on a non-pointed K).
+UNUSUAL_TARGETS = {
+    'wedge': ([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, -1]], [0.3, 0.5, 0.0]),
+    'half-space': ([[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0.2, 1, 0.1]],
+                   [0.0, 0.4, 0.0]),
+    'five generators': ([[1, 0, 1], [0, 1, 1], [-1, 0, 1], [0, -1, 1], [0.1, 0.1, 1]],
+                        [0.1, 0.1, 0.3]),
+}
+
+
+@pytest.mark.parametrize('name', sorted(UNUSUAL_TARGETS))
+@pytest.mark.parametrize('mu', [0.0, 0.3])
+def test_unusual_targets_are_certified_by_dense_sampling(name, mu):
+    gens, apex = UNUSUAL_TARGETS[name]
+    target = ImpulseSet.translated_cone(np.array(apex, float), np.array(gens, float))
+    assert not target.contains(np.zeros(3))
+    assert target.pointed == (name == 'five generators')
+    problem, _ = scenario('l_bracket')
+    boundary, pose = problem.part.boundary, problem.part.pose
+    region = compute_push_region(boundary, pose, target, mu, RESOLUTION)
+    check_cover(region, boundary)
+    sampled = sample_push_region(boundary, pose, target, mu, RESOLUTION / 10)
+    assert check_against_samples(region, sampled) == (0, 0)
+    # Not vacuous: out pieces, and in pieces where the sampled truth has passing points.
+    assert region.out_length > 0
+    assert region.in_length > 0 or not sampled.passes.any()
+
+
+def test_whole_space_target_is_all_in():
+    # A seated part in force closure whose contacts all stick: S is the whole space.
+    spanning = np.vstack([np.eye(3), -np.eye(3)])
+    whole = ImpulseSet.translated_cone(np.zeros(3), spanning)
+    assert whole.whole_space and target_cone(whole).whole
+    problem, _ = scenario('egg')
+    region = compute_push_region(problem.part.boundary, problem.part.pose, whole, 0.5,
+                                 RESOLUTION)
+    assert {p.status for p in region.pieces} == {'in'}
+    assert region.in_length == pytest.approx(problem.part.boundary.perimeter, rel=1e-12)
