@@ -59,9 +59,7 @@ def _ref_cone_facets(generators):
     if np.linalg.matrix_rank(gens, tol=1e-9) < gens.shape[1]:
         raise DegenerateFixtureError('not full-dimensional')
     normals = _ref_supporting(_ref_normals(gens), gens)
-    if not len(normals):
-        raise DegenerateFixtureError('no facet')
-    return _ref_dedupe(normals)
+    return _ref_dedupe(normals).reshape(-1, gens.shape[1])     # no row: the whole space
 
 
 def _ref_from_h(a_mat, b_vec, cost=None):
@@ -77,6 +75,8 @@ def _ref_from_h(a_mat, b_vec, cost=None):
                                   (b_vec[~zero] / norms[~zero])[:, None]]))
     a_mat, b_vec = rows[:, :d], rows[:, d]
     k = len(a_mat)
+    if k == 0 or np.linalg.matrix_rank(a_mat, tol=1e-9 * np.linalg.norm(a_mat, 2)) < d:
+        return _ref_with_lineality(a_mat, b_vec, cost)
     vertices = np.zeros((0, d))
     if k >= d:
         scale = 1.0 + np.max(np.abs(b_vec))
@@ -107,6 +107,42 @@ def _ref_from_h(a_mat, b_vec, cost=None):
     return a_mat[keep], b_vec[keep], vertices, rays
 
 
+def _ref_with_lineality(a_mat, b_vec, cost):
+    """Return the reference of a set with a line: its pointed section in L-perp, plus +-L."""
+    k, d = a_mat.shape
+    if k == 0:
+        basis = np.eye(d)
+        return a_mat, b_vec, np.zeros((1, d)), np.vstack([basis, -basis])
+    _, sv, vt = np.linalg.svd(a_mat)
+    rank = int(np.sum(sv > 1e-9 * sv[0]))
+    q, lines = vt[:rank].T, vt[rank:]
+    aq = a_mat @ q
+    if rank == 1:
+        col = aq[:, 0]
+        ys = [b / a for a, b in zip(col, b_vec)]
+        ys = [y for y in ys if np.all(col * y >= b_vec - 1e-9 * (1.0 + np.max(np.abs(b_vec))))]
+        if not ys:
+            return None
+        y_vertices = _ref_dedupe(np.array(ys).reshape(-1, 1), tol=1e-8)
+        y_rays = np.array([[sg] for sg in (1.0, -1.0) if np.all(sg * col >= -TOL)]).reshape(-1, 1)
+        keep = [i for i in range(k) if np.any(
+            np.abs(y_vertices[:, 0] * col[i] - b_vec[i]) <= 1e-8 * (1 + abs(b_vec[i])))]
+        a_keep, b_keep = a_mat[keep], b_vec[keep]
+    else:
+        section = _ref_from_h(aq, b_vec)
+        if section is None:
+            return None
+        _, _, y_vertices, y_rays = section
+        kept = {tuple(row) for row in section[0]}
+        keep = [i for i in range(k) if tuple(aq[i]) in kept]
+        a_keep, b_keep = a_mat[keep], b_vec[keep]
+    vertices = y_vertices @ q.T
+    if cost is not None and len(vertices) > 1:
+        energy = np.einsum('ij,jk,ik->i', vertices, cost, vertices)
+        vertices = vertices[np.argsort(energy, kind='stable')]
+    return a_keep, b_keep, vertices, np.vstack([y_rays @ q.T, lines, -lines])
+
+
 def _random_h(rng, kind, d):
     """Return ``(A, b)`` of one of the awkward kinds of H-representation."""
     k = int(rng.integers(1, 9))
@@ -128,7 +164,7 @@ def _random_h(rng, kind, d):
     if kind == 'zero_rows':
         return (np.vstack([rng.normal(size=(k + d, d)), np.zeros((2, d))]),
                 np.concatenate([-rng.uniform(0.1, 1.0, k + d), [-0.5, rng.choice([0.0, 1.0])]]))
-    if kind == 'slab':      # contains a line: no vertex
+    if kind == 'slab':      # contains a line: no vertex, a point of the section instead
         n = rng.normal(size=d)
         return np.vstack([n, -n]), np.array([-1.0, -1.0])
     if kind == 'flat':      # an equality pair: lower-dimensional
