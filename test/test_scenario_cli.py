@@ -203,3 +203,41 @@ def test_cli_output_into_a_closed_pipe_ends_quietly():
         os.close(write_end)
     assert proc.returncode == 1
     assert proc.stderr == ''
+
+
+ISSUE10_FIXTURE = """time_step: 0.1
+part: {mass: 1.0, inertia: 0.01, velocity: [0.0, 0.0, 0.0]}
+contacts:
+  - {point: [-0.1, 0.0], normal: [1.0, 0.0], gap: GAP, friction: MU}
+  - {point: [0.0, -0.1], normal: [0.0, 1.0], gap: GAP, friction: MU}
+  - {point: [0.08, 0.06], normal: [-0.6, -0.8], gap: GAP, friction: MU}
+"""
+
+
+@pytest.mark.parametrize('mu, closure', [(0.1, False), (0.2, True), (1.0, True)])
+def test_cli_plans_a_fixture_in_force_closure(tmp_path, capsys, mu, closure):
+    # Issue 10: from friction 0.2 on the seated friction cones span R^3; this used to exit 2
+    # with 'the cone has no facet: it is the whole space'.
+    path = tmp_path / 'fixture.yaml'
+    path.write_text(ISSUE10_FIXTURE.replace('GAP', '0.002').replace('MU', str(mu)))
+    assert main(['plan', str(path), '--json']) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc['status'] == 'ok' and doc['force_closure'] is closure
+    assert (doc['frictional_stable_seating_set'] == doc['seating_set']) is closure
+    assert doc['seating_set']['pointed'] and not doc['seating_set']['whole_space']
+    assert main(['plan', str(path)]) == 0
+    assert ('force closure: the friction cones balance every wrench' in
+            capsys.readouterr().out) is closure
+
+
+def test_cli_plans_a_seated_part_whose_seating_set_is_the_whole_space(tmp_path, capsys):
+    path = tmp_path / 'seated.yaml'
+    path.write_text(ISSUE10_FIXTURE.replace('GAP', '0.0').replace('MU', '2.0'))
+    assert main(['plan', str(path), '--json']) == 0
+    doc = json.loads(capsys.readouterr().out)
+    s = doc['seating_set']
+    assert doc['status'] == 'ok' and s['whole_space'] and not s['pointed']
+    assert s['A'] == [] and s['apex'] == [0.0, 0.0, 0.0] and len(s['generators']) == 6
+    assert doc['min_effort_impulse'] == [0.0, 0.0, 0.0] and doc['min_effort_cost'] == 0.0
+    assert main(['plan', str(path)]) == 0
+    assert 'seating set with 0 facets' in capsys.readouterr().out
