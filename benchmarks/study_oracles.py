@@ -37,18 +37,6 @@ def machine() -> str:
             f'{os.cpu_count()} CPUs, Python {platform.python_version()}')
 
 
-def one_friction(rng: np.random.Generator) -> dict:
-    """Return a three-fixel body fixture with one friction coefficient from [0, 1]."""
-    while True:
-        data = to.random_fixture(rng, max_friction=1.0)
-        if data['part']['kind'] == 'body':
-            break
-    mu = float(rng.uniform(0.0, 1.0))
-    for contact in data['contacts']:
-        contact['friction'] = mu
-    return data
-
-
 def sweep(name: str, make, count: int, samples: int, seed: int) -> Counter:
     """Check ``count`` fixtures from ``make(rng)``; print and return the figures."""
     rng = np.random.default_rng(seed)
@@ -98,7 +86,8 @@ def main(argv=None) -> int:
     mixed = sweep('mixed (friction 0-5, bodies and points)',
                   lambda rng: to.random_fixture(rng, 5.0), args.fixtures, args.samples,
                   args.seed)
-    issue = sweep('three fixels, one friction from [0, 1]', one_friction, args.fixtures,
+    issue = sweep('three fixels, one friction from [0, 1]', to.three_fixels_one_friction,
+                  args.fixtures,
                   args.samples, args.seed + 1)
     return 1 if mixed['failed'] or issue['failed'] else 0
 

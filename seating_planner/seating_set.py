@@ -417,9 +417,9 @@ class MinEffortSolver:
         Returns
         -------
         MinEffortResult
-
-        The whole space (no inequality, e.g. a seated part in force closure
-        whose contacts all stick) gives the zero impulse without a solve.
+            The whole space (no inequality, e.g. a seated part in force
+            closure whose contacts all stick) gives the zero impulse without
+            a solve.
 
         Raises
         ------

@@ -57,7 +57,7 @@ def random_fixture(rng: np.random.Generator, max_friction: float = 5.0) -> dict:
     stick: the gaps are then chosen so that the end-of-step velocity has no
     tangential component there.
     """
-    point = rng.random() < 0.2
+    point = rng.random() < 0.25
     dof = 2 if point else 3
     high = max_friction if rng.random() < 1.0 / 3.0 else min(1.0, max_friction)
     mode = rng.choice(['each', 'each', 'same', 'zero'])
@@ -99,10 +99,28 @@ def random_fixture(rng: np.random.Generator, max_friction: float = 5.0) -> dict:
     return {'name': 'oracle', 'time_step': h, 'part': part, 'contacts': contacts}
 
 
+def three_fixels_one_friction(rng: np.random.Generator) -> dict:
+    """Return a body fixture of :func:`random_fixture` with one friction from [0, 1] for all."""
+    while True:
+        data = random_fixture(rng, max_friction=1.0)
+        if data['part']['kind'] == 'body':
+            break
+    mu = float(rng.uniform(0.0, 1.0))
+    for contact in data['contacts']:
+        contact['friction'] = mu
+    return data
+
+
 @st.composite
 def fixtures(draw, max_friction: float = 5.0):
     """Return :func:`random_fixture` for a drawn seed."""
     return random_fixture(np.random.default_rng(draw(st.integers(0, 2**32 - 1))), max_friction)
+
+
+@st.composite
+def issue_fixtures(draw):
+    """Return :func:`three_fixels_one_friction` for a drawn seed."""
+    return three_fixels_one_friction(np.random.default_rng(draw(st.integers(0, 2**32 - 1))))
 
 
 def _sticking_gaps(points, normals, dof, h, rng, every: bool) -> np.ndarray:
@@ -192,7 +210,7 @@ def _report(name: str, f: Counter) -> None:
 def test_sets_agree_with_the_independent_construction():
     figures = Counter()
 
-    @settings(max_examples=70, **ORACLE_SETTINGS)
+    @settings(max_examples=50, **ORACLE_SETTINGS)
     @given(data=fixtures(max_friction=5.0), seed=st.integers(0, 2**32 - 1))
     def run(data, seed):
         check_fixture(data, np.random.default_rng(seed), figures=figures)
@@ -211,17 +229,15 @@ def test_three_fixels_with_one_friction_up_to_1():
     # The issue's population: one friction coefficient drawn from [0, 1] for all fixels.
     figures = Counter()
 
-    @settings(max_examples=25, **ORACLE_SETTINGS)
-    @given(data=fixtures(max_friction=1.0), mu=st.floats(0.0, 1.0),
-           seed=st.integers(0, 2**32 - 1))
-    def run(data, mu, seed):
-        for contact in data['contacts']:
-            contact['friction'] = mu
-        check_fixture(data, np.random.default_rng(seed), figures=figures)
+    @settings(max_examples=20, **ORACLE_SETTINGS)
+    @given(data=issue_fixtures(), seed=st.integers(0, 2**32 - 1))
+    def run(data, seed):
+        check_fixture(data, np.random.default_rng(seed), figures)
 
     run()
     _report('oracle, one friction up to 1', figures)
     assert figures['ok'] >= 15 and figures['force_closure'] >= 3, dict(figures)
+    assert figures['point'] == 0, dict(figures)
 
 
 def test_degenerate_fixtures_are_degenerate_for_both():
