@@ -1138,6 +1138,9 @@ def test_library_entry_points_raise_only_library_errors():
     print(f'library fuzz: {dict(seen)}; slowest call {slowest[0]:.3f} s')
     assert seen['ok'] >= 20 and seen['ScenarioError'] >= 20 and seen['GeometryError'] >= 5, \
         dict(seen)
+    # every degenerate fixture was checked against the independent criterion
+    assert seen['degenerate_confirmed'] + seen['degenerate_too_close_to_call'] == \
+        seen['DegenerateFixtureError'], dict(seen)
 
 
 def run_cli(path: Path):
