@@ -2,9 +2,10 @@
 Part pose: ``geometry_msgs/Pose`` (or ``PoseStamped``) <-> the library's ``(x, y, theta)``.
 
 The part moves in the fixture's x-y plane, so a pose message must describe a
-rotation about the fixture z axis only.  The quaternion must be of unit length:
-within :data:`QUATERNION_TOLERANCE` it is renormalised, beyond that it is
-rejected (a quaternion that far from unit length is a bug, not rounding).  A
+rotation about the fixture z axis only.  The quaternion is normalised when its
+squared norm is within :data:`QUATERNION_TOLERANCE` of 1 (tf2's
+``QUATERNION_NORMALIZATION_TOLERANCE``, so a hand-typed 4-digit quaternion
+passes) and rejected beyond that.  A
 roll or pitch larger than :data:`PLANAR_TOLERANCE` is rejected as well.  The
 position's z component is checked for finiteness and otherwise ignored (the
 height of the part frame above the fixture plane does not enter the plan).
@@ -16,11 +17,22 @@ from typing import Tuple
 from geometry_msgs.msg import Pose
 from seating_planner.errors import InvalidInputError
 
-#: Largest accepted deviation of the quaternion's length from 1 (renormalised within).
-QUATERNION_TOLERANCE = 1e-6
+#: Largest accepted deviation of the quaternion's squared norm from 1 (normalised within);
+#: tf2's ``QUATERNION_NORMALIZATION_TOLERANCE`` (tf2/utils, tf2_geometry_msgs).
+QUATERNION_TOLERANCE = 1e-2
 
 #: Largest accepted tilt of the part's z axis from the fixture's z axis [rad].
 PLANAR_TOLERANCE = 1e-3
+
+
+def quaternion_norm_ok(squared_norm: float) -> bool:
+    """
+    Return whether a quaternion of this squared norm is accepted (and normalised).
+
+    The one statement of the rule: ``|x^2 + y^2 + z^2 + w^2 - 1| <= QUATERNION_TOLERANCE``,
+    as tf2 checks before it normalises.
+    """
+    return abs(squared_norm - 1.0) <= QUATERNION_TOLERANCE
 
 
 def pose_from_msg(msg, field: str = 'part_pose') -> Tuple[float, float, float]:
@@ -42,10 +54,10 @@ def pose_from_msg(msg, field: str = 'part_pose') -> Tuple[float, float, float]:
     Raises
     ------
     InvalidInputError
-        A non-finite value, a quaternion that is not of unit length within
-        :data:`QUATERNION_TOLERANCE`, or a rotation that is not about z
-        (tilt above :data:`PLANAR_TOLERANCE`); ``field`` names the part at
-        fault (``part_pose.position`` or ``part_pose.orientation``).
+        A non-finite value, a quaternion whose squared norm is not within
+        :data:`QUATERNION_TOLERANCE` of 1 (:func:`quaternion_norm_ok`), or a
+        rotation that is not about z (tilt above :data:`PLANAR_TOLERANCE`);
+        ``field`` names the part at fault (``part_pose.position`` or ``part_pose.orientation``).
 
     """
     pose = msg.pose if hasattr(msg, 'header') else msg
@@ -57,10 +69,12 @@ def pose_from_msg(msg, field: str = 'part_pose') -> Tuple[float, float, float]:
     if not all(math.isfinite(v) for v in (qx, qy, qz, qw)):
         raise InvalidInputError(
             f'must be finite, got ({qx}, {qy}, {qz}, {qw})', field=f'{field}.orientation')
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+    squared = qx * qx + qy * qy + qz * qz + qw * qw
+    if not quaternion_norm_ok(squared):
         raise InvalidInputError(
-            f'must be a unit quaternion, got length {norm:.9g}', field=f'{field}.orientation')
+            f'must be a unit quaternion (squared norm within {QUATERNION_TOLERANCE:g} of 1), '
+            f'got length {math.sqrt(squared):.9g}', field=f'{field}.orientation')
+    norm = math.sqrt(squared)
     qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
     tilt = 2.0 * math.asin(min(1.0, math.hypot(qx, qy)))
     if tilt > PLANAR_TOLERANCE:

@@ -159,6 +159,11 @@ class RequestCase(NamedTuple):
                 f'{self.max_push_points}, use_request_inputs={self.use_request_inputs})')
 
 
+#: Quaternion scale factors just inside and just outside the accepted squared norm.
+QUATERNION_EDGE_SCALES = tuple(math.sqrt(1.0 + sign * k * ma.QUATERNION_TOLERANCE)
+                               for sign in (-1.0, 1.0) for k in (0.99, 1.01))
+
+
 @st.composite
 def poses(draw) -> Pose7:
     """Return the Example 2 pose moved a little, with 0 to 2 numbers made hostile."""
@@ -170,7 +175,8 @@ def poses(draw) -> Pose7:
     if special == 'zero_quaternion':
         p[3:] = [0.0, 0.0, 0.0, 0.0]
     elif special == 'scaled':
-        factor = draw(st.sampled_from([0.0, 0.5, 1 + 1e-7, 1 + 1e-5, 2.0, 1e300, -1.0]))
+        factor = draw(st.sampled_from([0.0, 0.5, 1 + 1e-7, 1 + 1e-5, 2.0, 1e300, -1.0,
+                                       *QUATERNION_EDGE_SCALES]))
         p[3:] = [factor * q for q in p[3:]]
     elif special == 'tilted':  # rotated about the x axis as well
         angle = draw(st.sampled_from([1e-4, 2e-3, 0.1, math.pi]))
@@ -247,9 +253,10 @@ def pose_field(p: Pose7) -> Optional[str]:
         return 'part_pose.position'
     if not _finite(qx, qy, qz, qw):
         return 'part_pose.orientation'
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if abs(norm - 1.0) > ma.QUATERNION_TOLERANCE:
+    squared = qx * qx + qy * qy + qz * qz + qw * qw
+    if abs(squared - 1.0) > ma.QUATERNION_TOLERANCE:  # tf2: squared norm within 1e-2 of 1
         return 'part_pose.orientation'
+    norm = math.sqrt(squared)
     if 2.0 * math.asin(min(1.0, math.hypot(qx / norm, qy / norm))) > ma.PLANAR_TOLERANCE:
         return 'part_pose.orientation'
     if max(abs(x), abs(y)) > MAX_MAGNITUDE:

@@ -113,14 +113,31 @@ def test_pose_stamped_and_pose_give_the_same_pose():
 
 def test_pose_quaternion_within_tolerance_is_renormalised():
     msg = ma.pose_to_msg(POSE)
-    scale = 1.0 + 0.5 * ma.QUATERNION_TOLERANCE
+    scale = math.sqrt(1.0 + 0.5 * ma.QUATERNION_TOLERANCE)  # squared norm 1 + tol / 2
     msg.orientation.z *= scale
     msg.orientation.w *= scale
     assert np.allclose(ma.pose_from_msg(msg), POSE, rtol=0, atol=1e-12)
 
 
-@pytest.mark.parametrize('quaternion', [(0.0, 0.0, 0.0, 1.0 + 1e-4), (0.0, 0.0, 0.0, 0.0),
-                                        (0.0, 0.0, 0.6, 0.9)])
+def test_pose_hand_typed_four_digit_quaternion_is_accepted():
+    """The issue's pose: length 1.0000021, as a user types it from a 4-digit printout."""
+    msg = Pose()
+    msg.orientation.z, msg.orientation.w = -0.04498, 0.99899
+    x, y, theta = ma.pose_from_msg(msg)
+    assert theta == pytest.approx(2.0 * math.atan2(-0.04498, 0.99899), abs=1e-12)
+    assert (x, y) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize('w', [math.sqrt(1.0 - 0.99 * ma.QUATERNION_TOLERANCE),
+                               math.sqrt(1.0 + 0.99 * ma.QUATERNION_TOLERANCE)])
+def test_pose_quaternion_inside_tf2_tolerance_is_normalised(w):
+    msg = Pose()
+    msg.orientation.w = w
+    assert ma.pose_from_msg(msg) == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('quaternion', [(0.0, 0.0, 0.0, 1.0 + 1e-2), (0.0, 0.0, 0.0, 0.99),
+                                        (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.6, 0.9)])
 def test_pose_non_unit_quaternion_is_rejected(quaternion):
     msg = Pose()
     o = msg.orientation
