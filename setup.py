@@ -24,6 +24,9 @@ setup(
     extras_require={
         'verify': ['pymunk'],
         'plot': ['matplotlib'],
+        # colcon runs pytest only for a package that declares it here (tests_require
+        # is ignored by current setuptools); without it `colcon test` ran 0 tests.
+        'test': ['pytest'],
     },
     zip_safe=True,
     maintainer='Seating Planner Maintainers',

@@ -15,10 +15,10 @@ import os
 from pathlib import Path
 import signal
 import subprocess
-import sys
 import time
 
 from geometry_msgs.msg import PoseStamped
+import installed
 import msg_adapters as ma
 import numpy as np
 import rclpy
@@ -38,7 +38,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS_FILE = ROOT / 'config' / 'seating_planner.yaml'
 FIXTURE_FILE = ROOT / 'config' / 'example2_fixture.yaml'
-NODE_SCRIPT = Path(sys.executable).parent / 'seating_planner_node'
+NODE_SCRIPT = installed.script('seating_planner_node')
 
 #: Overall failure guard of every wait [s] (never reached when things work).
 DEADLINE = 30.0

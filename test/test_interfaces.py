@@ -8,6 +8,7 @@ import sys
 from geometry_msgs.msg import Point
 from geometry_msgs.msg import Pose
 from geometry_msgs.msg import Vector3
+import installed
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
@@ -18,6 +19,8 @@ from seating_planner_interfaces.msg import ImpulseSet
 from seating_planner_interfaces.msg import PushPoint
 from seating_planner_interfaces.msg import SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
+
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
 
 STATUS = {
     'STATUS_OK': 0,
@@ -205,8 +208,9 @@ def test_fixel_array_round_trip():
     assert deserialize_message(serialize_message(fixels), FixelArray) == fixels
 
 
-def test_installed_in_this_prefix():
-    """The interfaces are installed into the interpreter's prefix (the venv)."""
-    index = Path(sys.prefix) / 'share' / 'ament_index' / 'resource_index'
+def test_installed_in_the_ament_index():
+    """The interfaces are in the ament index: the colcon install, else the venv prefix."""
+    prefix = installed.package_prefix('seating_planner_interfaces') or Path(sys.prefix)
+    index = prefix / 'share' / 'ament_index' / 'resource_index'
     assert (index / 'packages' / 'seating_planner_interfaces').exists()
     assert (index / 'rosidl_interfaces' / 'seating_planner_interfaces').exists()

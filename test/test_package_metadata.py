@@ -3,9 +3,9 @@
 import ast
 from importlib import metadata
 from pathlib import Path
-import sysconfig
 
 from catkin_pkg.package import parse_package
+import installed
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,15 +60,20 @@ def test_console_scripts_declared():
         assert '%s = %s' % (name, target) in text
 
 
-def test_console_scripts_installed_in_venv_bin():
-    """After `pip install -e .` the scripts are in <venv>/bin, not lib/seating_planner."""
+def test_console_scripts_installed():
+    """
+    The scripts are where the installer puts them.
+
+    colcon: <prefix>/lib/seating_planner, found through the ament index (what `ros2 run`
+    uses); `pip install -e .`: the venv's bin.
+    """
     try:
         dist = metadata.distribution('seating_planner')
     except metadata.PackageNotFoundError:
         pytest.skip('seating_planner is not installed in this interpreter')
     eps = {ep.name: ep.value for ep in dist.entry_points if ep.group == 'console_scripts'}
     assert eps == SCRIPTS
-    bindir = Path(sysconfig.get_path('scripts'))
+    bindir = installed.scripts_dir()
     for name in SCRIPTS:
         assert (bindir / name).is_file(), bindir / name
     # The data_files (ament index marker, package.xml, config) are not checked: an
