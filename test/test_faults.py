@@ -36,6 +36,8 @@ from seating_planner_interfaces.srv import PlanSeating
 from test_fuzz import assert_same_answer, library_answer, pose7
 import yaml
 
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
+
 DOMAIN = rh.isolate_domain(offset=71)
 
 #: The demo input (Example 2 at its demo pose) and the library's answer to it.

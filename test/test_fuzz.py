@@ -65,6 +65,8 @@ from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.srv import PlanSeating
 import yaml
 
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
+
 DOMAIN = rh.isolate_domain(offset=53)
 
 #: Generated examples per test (the live-node requests together are well over 2,000).

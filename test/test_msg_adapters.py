@@ -26,6 +26,8 @@ from seating_planner_interfaces.msg import SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 from visualization_msgs.msg import Marker
 
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
+
 RECTANGLE = np.array([[-1.0, -1.0], [1.5, -1.0], [1.5, 1.0], [-1.0, 1.0]])
 FIXELS = (Fixel((-1.0, 0.0), (1.0, 0.0), 0.1, name='fixels[0]'),
           Fixel((0.0, -1.0), (0.0, 1.0), 0.1, name='fixels[1]'),

@@ -5,6 +5,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 PROBE = r"""
@@ -30,6 +32,7 @@ def test_library_modules_import_no_ros():
     assert report['ros'] == []
 
 
+@pytest.mark.ros
 def test_the_probe_sees_ros_when_ros_node_is_imported():
     """Check the check: importing ros_node does pull rclpy and the messages in."""
     probe = PROBE.replace("if name != 'ros_node':", 'if True:')

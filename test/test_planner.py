@@ -90,9 +90,13 @@ def test_planner_logs_timings_through_an_injected_logger():
 def test_simulated_pushes_seat_in_the_multistep_simulator_and_come_first():
     from seating_planner.multistep import simulate_multistep
     data = yaml.safe_load((SCENARIOS / 'rectangle_fixels.yaml').read_text())
-    data['push_region'].update(require_stability=True, simulate_substeps=60, max_push_points=6)
+    # No time budget: on a loaded machine the default 2 s cut the simulations short
+    # ('unchecked'), so the outcome depended on timing.
+    data['push_region'].update(require_stability=True, simulate_substeps=60, max_push_points=6,
+                               time_budget=None)
     scenario = scenario_from_dict(data)
     result = Planner().plan(scenario)
+    assert not result.time_budget_reached
     labels = [p.simulated for p in result.push_points]
     assert 'seats' in labels
     assert labels == sorted(labels, key=lambda s: s != 'seats')   # seats first

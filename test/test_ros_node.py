@@ -36,6 +36,8 @@ from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 from visualization_msgs.msg import Marker, MarkerArray
 
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
+
 DOMAIN = rh.isolate_domain(offset=0)
 SERVICE = '/seating_planner/plan'
 

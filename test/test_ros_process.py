@@ -21,6 +21,8 @@ from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 import yaml
 
+pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
+
 DOMAIN = rh.isolate_domain(offset=37)
 
 
