@@ -92,9 +92,11 @@ interfaces: $(STAMP_IFACES)
 test: setup interfaces
 	$(PY) -m pytest -q $(PYTEST_ARGS) test
 
-# The fast loop: everything not marked `ros` (the library, the CLI, the linters).
+# The fast loop: everything not marked `ros` (the library, the CLI, the linters);
+# `make test-lib LIB_MARKS='not ros and not slow'` also leaves out the slow tests.
+LIB_MARKS ?= not ros
 test-lib: setup
-	$(PY) -m pytest -q -m 'not ros' $(PYTEST_ARGS) test
+	$(PY) -m pytest -q -m '$(LIB_MARKS)' $(PYTEST_ARGS) test
 
 # What a ROS user runs, from the repository root (colcon_defaults.yaml names the two
 # packages): plain `colcon build` and `colcon test`, into $(COLCON_BASE) so that no

@@ -10,7 +10,9 @@ says so with the line ``pytestmark = pytest.mark.ros``.  When ``-m`` deselects
 so the library tests run before the interfaces are built.
 """
 
+import itertools
 from pathlib import Path
+import re
 
 from _pytest.mark.expression import Expression
 from hypothesis import settings
@@ -23,11 +25,17 @@ ROS_MODULE_MARK = 'pytestmark = pytest.mark.ros'
 
 
 def _deselects_ros(config) -> bool:
-    """Return whether the ``-m`` expression rejects a test that is marked ``ros`` only."""
-    expression = config.getoption('markexpr')
-    if not expression:
+    """Return whether the ``-m`` expression rejects every test marked ``ros``, whatever else."""
+    text = config.getoption('markexpr')
+    if not text:
         return False
-    return not Expression.compile(expression).evaluate(lambda name, **kwargs: name == 'ros')
+    expression = Expression.compile(text)
+    others = sorted(set(re.findall(r'[A-Za-z_][\w.]*', text)) - {'and', 'or', 'not', 'ros'})
+    for values in itertools.product((False, True), repeat=len(others)):
+        marks = {'ros'} | {name for name, on in zip(others, values) if on}
+        if expression.evaluate(lambda name, **kwargs: name in marks):
+            return False
+    return True
 
 
 def pytest_ignore_collect(collection_path: Path, config):

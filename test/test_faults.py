@@ -205,6 +205,7 @@ def start_node(tmp_path, params_file, tag: str):
     return rh.start_node(params_file, DOMAIN, log_dir=tmp_path, tag=tag)
 
 
+@pytest.mark.slow
 def test_sigkill_and_restart_serve_from_the_parameters_and_the_latched_fixture(tmp_path):
     data = yaml.safe_load(rh.PARAMS_FILE.read_text(encoding='utf-8'))
     values = data['seating_planner']['ros__parameters']
@@ -299,6 +300,7 @@ sys.stdin.read()  # never answered: killed by the test while the node plans
 """
 
 
+@pytest.mark.slow
 def test_clients_that_vanish_before_the_answer_leave_no_pending_state():
     """Clients destroyed (in-process) or SIGKILLed (subprocesses) while the node plans."""
     ns = '/faults_vanishing'

@@ -532,6 +532,7 @@ def check_request_case(live: Live, case: RequestCase, seen: Counter) -> None:
         live.check_valid_call()  # the next valid call is still right
 
 
+@pytest.mark.slow
 def test_fuzzed_requests_get_the_right_status_and_field(request_live):
     live = request_live
     seen = Counter()
@@ -621,6 +622,7 @@ def check_topic_case(live: Live, case: TopicCase, seen: Counter) -> None:
         live.check_valid_call()
 
 
+@pytest.mark.slow
 def test_fuzzed_topics_get_the_right_status(topic_live):
     live = topic_live
     seen = Counter()
@@ -1091,6 +1093,7 @@ def check_library_case(case: ScenarioCase, seen: Counter) -> float:
     return elapsed
 
 
+@pytest.mark.slow
 def test_library_entry_points_raise_only_library_errors():
     seen = Counter()
     slowest = [0.0]

@@ -94,6 +94,7 @@ COVERINGS = [np.ones(12), np.arange(1.0, 13.0), np.arange(12.0, 0.0, -1.0),
              1.0 + (np.arange(12) % 3), np.array([1.0, 5.0] * 6)]
 
 
+@pytest.mark.slow
 @settings(derandomize=True, max_examples=60, deadline=None,
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(problem=random_problems(), p_ext=st.lists(st.floats(-2.0, 2.0), min_size=3,
@@ -109,6 +110,7 @@ def test_every_lemke_solution_is_in_the_enumerated_set(problem, p_ext):
             assert result.contains(lemke.z, tol=1e-6), (covering, lemke.z)
 
 
+@pytest.mark.slow
 @settings(derandomize=True, max_examples=50, deadline=None,
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(problem=random_problems(), seed=st.integers(0, 2 ** 31 - 1))

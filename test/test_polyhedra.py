@@ -17,6 +17,7 @@ def _random_cone(seed: int, count: int) -> np.ndarray:
     return gens
 
 
+@pytest.mark.slow
 @settings(derandomize=True, max_examples=80, deadline=None)
 @given(seed=st.integers(0, 10**6), count=st.integers(3, 6))
 def test_cone_facets_agree_with_lp_membership(seed, count):

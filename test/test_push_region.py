@@ -305,6 +305,7 @@ def _lp_margin(rays, gens):
     return -res.fun
 
 
+@pytest.mark.slow
 @settings(derandomize=True, deadline=None, max_examples=300,
           suppress_health_check=[HealthCheck.filter_too_much])
 @given(cone_pairs())

@@ -175,6 +175,7 @@ def test_cli_missing_file_exits_2(tmp_path):
     assert 'cannot read' in proc.stderr and 'Traceback' not in proc.stderr
 
 
+@pytest.mark.slow
 def test_verify_reports_both_simulations_and_writes_an_animation(tmp_path, capsys):
     gif = tmp_path / 'motion.gif'
     code = main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '1', '--substeps', '40',
