@@ -2,6 +2,7 @@
 
 import json
 from pathlib import Path
+import re
 import subprocess
 import sys
 
@@ -50,3 +51,14 @@ def test_import_is_cheap():
     loaded = set(json.loads(out.stdout.strip().splitlines()[-1]))
     assert 'seating_planner' in loaded
     assert not loaded & {'numpy', 'scipy', 'rclpy', 'matplotlib', 'mujoco', 'osqp'}
+
+
+def test_readme_python_example_runs(capsys, monkeypatch):
+    """The README's Python example runs as written, from the repository root."""
+    text = (ROOT / 'README.md').read_text()
+    blocks = re.findall(r'```python\n(.*?)```', text, re.S)
+    assert len(blocks) == 1
+    monkeypatch.chdir(ROOT)
+    exec(compile(blocks[0], 'README.md', 'exec'), {})  # noqa: S102
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2 and lines[0].startswith('ok ')
