@@ -18,6 +18,9 @@ from seating_planner.planner import PlanResult
 
 STATUS_COLOURS = {'in': '#2ca02c', 'out': '#d62728', 'partial': '#ff7f0e'}
 
+#: Pushes numbered in the pictures (the others are drawn without a number).
+LABELLED_PUSHES = 5
+
 
 def _pyplot():
     import matplotlib
@@ -52,57 +55,87 @@ def _draw_part(ax, result: PlanResult) -> None:
     size = 0.15
     if boundary is not None:
         size = 0.08 * float(np.ptp(boundary.points, axis=0).max())
+    # Labels stand outside the part, along each fixel's and push's normal; their places
+    # enter the data limits so that no label is cut off or runs into the title.
+    placed = []
     for i, contact in enumerate(scenario.problem.contacts):
         point = com + contact.point
         fixel = point - contact.gap * contact.normal
-        ax.plot(*fixel, 'b^', ms=8)
+        ax.plot(*fixel, 'b^', ms=9)
         ax.annotate('', xy=fixel + size * contact.normal, xytext=fixel,
                     arrowprops={'arrowstyle': '->', 'color': 'b'})
-        ax.text(*(fixel - 0.6 * size * contact.normal), f'F{i + 1}\n\u03a8={contact.gap:.3g}',
-                color='b', fontsize=7, ha='center', va='center')
+        label = fixel - 1.1 * size * contact.normal
+        ax.text(*label, f'F{i + 1}  \u03a8={contact.gap:.2g}', color='b', fontsize=9,
+                ha='center', va='center',
+                bbox={'boxstyle': 'round,pad=0.15', 'fc': 'white', 'ec': 'none', 'alpha': 0.8})
+        placed.append(label)
     for k, push in enumerate(result.push_points):
-        start = np.asarray(push.position) - 1.6 * size * np.asarray(push.direction)
+        # Alternate two arrow lengths so that neighbouring numbers do not overlap.
+        length = (1.5 if k % 2 == 0 else 2.4) * size
+        start = np.asarray(push.position) - length * np.asarray(push.direction)
         ax.annotate('', xy=push.position, xytext=start,
-                    arrowprops={'arrowstyle': '-|>', 'color': 'purple', 'lw': 1.5})
-        ax.text(*start, str(k + 1), color='purple', fontsize=8, ha='center', va='center')
-    ax.set_aspect('equal')
+                    arrowprops={'arrowstyle': '-|>', 'color': 'purple', 'lw': 1.3})
+        tag = start - 0.35 * size * np.asarray(push.direction)
+        if k < LABELLED_PUSHES:
+            ax.text(*tag, str(k + 1), color='purple', fontsize=9, ha='center', va='center')
+        placed.extend([start, tag])
+    if placed:
+        ax.update_datalim(np.asarray(placed))
+        ax.autoscale_view()
+    ax.margins(0.08)
+    ax.set_aspect('equal', adjustable='datalim')
     ax.set_xlabel('x [m] (fixture frame)')
     ax.set_ylabel('y [m]')
-    ax.set_title(f'{scenario.name}: part, fixels and pushes')
-    ax.legend(fontsize=6, loc='best')
+    ax.set_title(f'{scenario.name}: push region, ranked pushes (best {LABELLED_PUSHES} '
+                 'numbered) and fixels')
+    ax.legend(fontsize=9, loc='center left', bbox_to_anchor=(1.01, 0.5), frameon=False)
 
 
 def _draw_cone(ax, result: PlanResult) -> None:
+    from matplotlib.ticker import MaxNLocator
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     s = result.seating.seating_set
     apex = s.apex
     gens = s.generators / np.linalg.norm(s.generators, axis=1)[:, None]
-    length = 1.0 + float(np.linalg.norm(apex))
-    tips = apex + length * gens
-    ax.scatter(*apex, color='k', s=20)
-    for tip in tips:
-        ax.plot(*np.vstack([apex, tip]).T, color='tab:blue')
-    ring = np.vstack([tips, tips[:1]])
+    # The view spans the apex, the least-effort impulse and the numbered pushes (the
+    # others can lie far out along the cone and would shrink the interesting part).
+    impulses = [result.min_effort.impulse] + [
+        p.impulse for p in result.push_points[:LABELLED_PUSHES]]
+    reach = max(float(np.linalg.norm(np.asarray(p) - apex)) for p in impulses)
+    tips = apex + 1.15 * max(reach, 1e-3) * gens
     if len(tips) > 2:
-        # Order the tips around the cone axis so the rim is a convex loop.
+        # Order the tips around the cone axis so that the faces go round it.
         axis = gens.mean(axis=0)
         axis /= np.linalg.norm(axis)
         ref = np.cross(axis, [0.0, 0.0, 1.0] if abs(axis[2]) < 0.9 else [1.0, 0.0, 0.0])
         ref /= np.linalg.norm(ref)
         other = np.cross(axis, ref)
-        angles = np.arctan2(gens @ other, gens @ ref)
-        ordered = tips[np.argsort(angles)]
-        ring = np.vstack([ordered, ordered[:1]])
-    ax.plot(*ring.T, color='tab:blue', alpha=0.6)
-    effort = result.min_effort.impulse
-    ax.scatter(*effort, color='tab:red', s=25, label='least-effort impulse')
-    for k, push in enumerate(result.push_points):
-        ax.scatter(*push.impulse, color='purple', s=12)
-        ax.text(*push.impulse, str(k + 1), color='purple', fontsize=7)
+        tips = tips[np.argsort(np.arctan2(gens @ other, gens @ ref))]
+    faces = [[apex, tips[i], tips[(i + 1) % len(tips)]] for i in range(len(tips))]
+    ax.add_collection3d(Poly3DCollection(faces, facecolor='#9ecae1', edgecolor='tab:blue',
+                                         alpha=0.35, lw=1))
+    ax.scatter(*apex, color='k', s=20, label='apex p\u2080')
+    ax.scatter(*result.min_effort.impulse, color='tab:red', s=40, label='least-effort impulse',
+               depthshade=False)
+    for k, push in enumerate(result.push_points[:LABELLED_PUSHES]):
+        ax.scatter(*push.impulse, color='purple', s=14, depthshade=False)
+        ax.text(*push.impulse, f' {k + 1}', color='purple', fontsize=9)
+    points = np.vstack([apex[None, :], tips, np.asarray(impulses)])
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.05 * (high - low).max()
+    ax.set_xlim(low[0] - pad, high[0] + pad)
+    ax.set_ylim(low[1] - pad, high[1] + pad)
+    ax.set_zlim(low[2] - pad, high[2] + pad)
+    for axis_ in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis_.set_major_locator(MaxNLocator(4))
+    ax.tick_params(labelsize=8)
+    ax.view_init(elev=22, azim=-50)
     ax.set_xlabel('p_x [N s]')
     ax.set_ylabel('p_y [N s]')
     ax.set_zlabel('p_\u03b8 [N m s]')
-    ax.set_title('seating set: apex + cone(generators)')
-    ax.legend(fontsize=6)
+    ax.set_box_aspect(None, zoom=0.85)
+    ax.set_title(f'seating set S = p\u2080 + cone(g), best {LABELLED_PUSHES} pushes')
+    ax.legend(fontsize=9, loc='upper left')
 
 
 def _draw_cone_2d(ax, result: PlanResult) -> None:
@@ -147,14 +180,15 @@ def _draw_directions(ax, result: PlanResult) -> None:
             result.scenario.problem.part.pose, dtype=float)[:2]
         wrench = np.array([d[0], d[1], r[0] * d[1] - r[1] * d[0]])
         lon_lat = _sphere(wrench)[0]
-        ax.plot(*lon_lat, 'o', color='purple', ms=4)
-        ax.text(*lon_lat, f' {k + 1}', color='purple', fontsize=7)
+        ax.plot(*lon_lat, 'o', color='purple', ms=5)
+        if k < LABELLED_PUSHES:
+            ax.text(*lon_lat, f' {k + 1}', color='purple', fontsize=9)
     ax.set_xlim(-180, 180)
     ax.set_ylim(-90, 90)
     ax.set_xlabel('force direction [deg]')
-    ax.set_ylabel('moment share: asin(X / |w|) [deg]')
-    ax.set_title('push wrench directions vs cone of the seating set')
-    ax.legend(fontsize=6, loc='lower left')
+    ax.set_ylabel('moment share asin(X/|w|) [deg]')
+    ax.set_title('push wrench directions against the cone of S')
+    ax.legend(fontsize=9, loc='lower left')
 
 
 def plot_plan(result: PlanResult, path: Union[str, Path]) -> Path:
@@ -178,17 +212,21 @@ def plot_plan(result: PlanResult, path: Union[str, Path]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     planar = result.seating.seating_set.dim == 3
-    fig = plt.figure(figsize=(15, 5) if planar else (10, 5))
+    # Two rows for a body: the part on top, the two impulse-space views below, so
+    # that each panel stays legible at the width of a README (about 900 px).
+    fig = plt.figure(figsize=(11, 10) if planar else (11, 5))
     try:
         if planar:
-            _draw_part(fig.add_subplot(1, 3, 1), result)
-            _draw_cone(fig.add_subplot(1, 3, 2, projection='3d'), result)
-            _draw_directions(fig.add_subplot(1, 3, 3), result)
+            _draw_part(fig.add_subplot(2, 1, 1), result)
+            _draw_cone(fig.add_subplot(2, 2, 3, projection='3d'), result)
+            _draw_directions(fig.add_subplot(2, 2, 4), result)
         else:
             _draw_part(fig.add_subplot(1, 2, 1), result)
             _draw_cone_2d(fig.add_subplot(1, 2, 2), result)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        if planar:
+            fig.subplots_adjust(wspace=0.3)  # room for the 3-D panel's z label
+        fig.savefig(path, dpi=100)
     finally:
         plt.close(fig)
     return path

@@ -204,3 +204,14 @@ def test_cli_output_into_a_closed_pipe_ends_quietly():
         os.close(write_end)
     assert proc.returncode == 1
     assert proc.stderr == ''
+
+
+@pytest.mark.parametrize('name, size', [('curved_bspline.yaml', (1100, 1000)),
+                                        ('paper_example1.yaml', (1100, 500))])
+def test_plot_writes_a_png_of_the_documented_layout(tmp_path, name, size):
+    """``--plot`` writes the README picture: two rows for a body, one row for a point."""
+    from matplotlib import image
+    out = tmp_path / 'plan.png'
+    assert main(['plan', str(SCENARIOS / name), '--plot', str(out)]) == 0
+    height, width = image.imread(out).shape[:2]
+    assert (width, height) == size
