@@ -1,20 +1,8 @@
 r"""
 Lemke's complementary pivoting method for the linear complementarity problem.
 
-The solver finds a solution of the standard LCP(B, b),
-
-.. math::
-
-    w = B z + b, \qquad w \ge 0, \qquad z \ge 0, \qquad w^\top z = 0,
-
-and verifies every answer against the original data before reporting it as
-solved.  The implementation is a dense-tableau version of Lemke's method with
-an artificial variable :math:`z_0` and a covering vector :math:`d > 0`
-(Cottle, Pang and Stone, *The Linear Complementarity Problem*, section 4.4).
-
-Degenerate pivots are resolved with the lexicographic minimum-ratio rule, which
-guarantees that no basis is visited twice and hence that the method terminates
-(see :func:`solve_lcp` for the exact rule).
+Dense tableau, covering vector, lexicographic minimum-ratio rule (no basis twice), every
+answer verified against the data: :func:`solve_lcp`. See doc/theory.md (lcp).
 """
 
 from dataclasses import dataclass

@@ -1,22 +1,8 @@
 """
 The Stewart–Trinkle discrete-time contact model of the paper (§2, eqs 5 and 10–18).
 
-A :class:`Problem` is a part (mass, inertia, velocity), the contacts it is to
-acquire (each with the contact point relative to the centre of mass, the unit
-normal into the part, the gap and the friction coefficient, all in the fixture
-frame at the current configuration) and a time step.
-:func:`build_model` turns it into the matrices of the paper.
-
-Two kinds of part are supported:
-
-* ``'body'``: a planar rigid body, 3 degrees of freedom, generalized
-  coordinates ``(x, y, theta)``, wrenches ``(fx, fy, moment about the COM)``.
-* ``'point'``: a point mass (the paper's Example 1), 2 degrees of freedom,
-  wrenches ``(fx, fy)``, contacts without moments.
-
-A fixture immobilises the part with a maximal set of linearly independent
-contacts, so a problem has exactly as many contacts as the part has degrees of
-freedom (paper §3: "for any well-designed fixture W_n^-1 will exist").
+A :class:`Problem` (part, contacts, time step) becomes the paper's matrices with
+:func:`build_model`; :class:`Fixel` is a fixture contact point. See doc/theory.md (model).
 """
 
 from dataclasses import dataclass, field

@@ -1,45 +1,9 @@
 r"""
 Every solution of the one-step LCP, and which impulses seat the part for certain.
 
-The LCP of eq (16), :math:`w = B z + b`, :math:`0 \le w \perp z \ge 0`, is
-not a P-matrix problem (zero blocks, :math:`E` and :math:`U`), so Lemke's
-algorithm returning one solution says nothing about the others.  This is the
-open question of the paper's §6: the seating set holds every impulse for which
-*some* solution seats the part.  With three fixels the LCP has
-:math:`n = 12` complementary pairs, so all :math:`2^{12} = 4096`
-complementary modes can be enumerated.
-
-Mode :math:`\alpha \subseteq \{1..n\}` lets :math:`z_j` be non-zero for
-:math:`j \in \alpha` and :math:`w_j` for :math:`j \notin \alpha`; the other
-variable of each pair is zero.  Its solutions are the polyhedron
-
-.. math::
-
-    Q_\alpha = \{(w, z) : B_{\alpha\alpha} z_\alpha = -b_\alpha,\;
-    z_{\bar\alpha} = 0,\; w_{\bar\alpha} = B_{\bar\alpha\alpha} z_\alpha + b_{\bar\alpha},\;
-    z_\alpha \ge 0,\; w_{\bar\alpha} \ge 0\},
-
-and the solution set of the LCP is exactly the union of the :math:`Q_\alpha`
-(every solution lies in the mode of its support).  A regular mode
-(:math:`B_{\alpha\alpha}` non-singular) contributes at most one point.  A
-singular mode contributes either nothing (:math:`b_\alpha` outside the range
-of :math:`B_{\alpha\alpha}`, or the polyhedron is empty), one point, or a
-continuum: the polyhedron
-:math:`\{y : x_0 + N y \ge 0\}` over the null space :math:`N` of
-:math:`B_{\alpha\alpha}`, whose vertices and extreme rays are enumerated.
-
-The Stewart–Trinkle LCP has continua as a rule, not as an exception: a contact
-that separates (:math:`p_{n,i} = 0`) leaves its slack :math:`s_i` free on
-:math:`[|v_{t,i}|, \infty)`, and a sticking contact may carry
-:math:`p_{f,i}^+, p_{f,i}^-` both positive with the same difference.  Such
-continua do not change the motion; :func:`classify_impulse` therefore judges
-each solution by its end-of-step gaps.
-
-The mode analysis depends on :math:`B` only (singular values, pseudo-inverses
-and null spaces of the :math:`B_{\alpha\alpha}`); it is computed once per
-matrix and cached (:func:`mode_table`), so that the impulses of one problem
-(a grid along a push direction, samples of the seating set) each cost one
-batched matrix-vector product plus the few consistent singular modes.
+:func:`all_lcp_solutions` enumerates all complementary modes of a small LCP
+(continua included); :func:`classify_impulse` judges an impulse by the end-of-step gaps of
+every solution (certain, ambiguous, fails). See doc/theory.md (nonuniqueness).
 """
 
 from dataclasses import dataclass, field

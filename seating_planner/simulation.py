@@ -1,17 +1,9 @@
 r"""
-One step of the Stewart–Trinkle time-stepping model, solved with Lemke's algorithm.
+One step of the Stewart–Trinkle model solved with Lemke's algorithm: the one-step simulator.
 
-Given an external impulse :math:`p_{ext}` over :math:`(t_\ell, t_{\ell+1}]`,
-the LCP of eq (16) gives the contact impulses; eq (10) and eq (11) then give
-
-.. math::
-
-    \nu^{\ell+1} = \nu^\ell + M^{-1}(W_n p_n + W_f p_f + p_{ext}),\qquad
-    q^{\ell+1} = q^\ell + h\,\nu^{\ell+1},\qquad
-    \Psi_n^{\ell+1} = \Psi_n^\ell + h W_n^T \nu^{\ell+1} = h\,\rho_n.
-
-The LCP is not a P-matrix problem: Lemke's algorithm returns one solution of
-possibly several (see the paper's §6 on nonuniqueness).
+The time step as the planner's model sees it (one LCP, one solution of possibly several);
+:mod:`seating_planner.multistep` resolves the step in time, :mod:`seating_planner.verify_engine`
+cross-checks it with pymunk. See doc/theory.md (simulation).
 """
 
 from dataclasses import dataclass

@@ -1,37 +1,9 @@
 r"""
-An independent cross-check of a push with the pymunk (Chipmunk2D) rigid-body engine.
+The pymunk cross-check: a push replayed in an independent rigid-body engine.
 
-pymunk is an optional dependency (``pip install .[verify]``); it is imported
-inside :func:`simulate_pymunk` only, so this module imports without it.
-
-How pymunk's contact model differs from the Stewart–Trinkle model of the paper
-----------------------------------------------------------------------------
-* **Solver.**  Chipmunk solves the contact constraints with a fixed number of
-  sequential-impulse (projected Gauss–Seidel) iterations per step, not an
-  exact LCP; with few iterations the contact impulses are approximate, and
-  the answer is one of the solutions the iteration converges to (no claim of
-  uniqueness either).
-* **Soft contacts and slop.**  Penetration is allowed up to
-  ``collision_slop`` and corrected by a bias velocity (``collision_bias``:
-  the fraction of the overlap left after one second), so contacts are
-  slightly soft; the time-stepping LCP instead forbids any (linearised)
-  penetration at the end of every step.
-* **Friction.**  Coulomb friction with the coefficient of a contact the
-  product of the two shapes' coefficients (here the part has 1 and each fixel
-  its own :math:`\mu_i`), applied per contact point, without the
-  maximum-dissipation complementarity of eq (15) and with the same
-  coefficient for sticking and sliding.
-* **Geometry.**  Collisions are detected between convex shapes: the part is
-  its polygon (or a polyline approximation of a B-spline boundary split into
-  convex pieces), each fixel a small static circle whose surface passes
-  through the fixel point; contact normals are those of the colliding shapes,
-  not the fixel normals that the paper's model uses.
-* **Integration.**  Semi-implicit Euler with many small steps, the force
-  applied as a constant over each step.
-
-The end pose is measured with this library's geometry
-(:func:`seating_planner.multistep.fixel_state`), so the seating test is the
-same as that of :func:`seating_planner.multistep.simulate_multistep`.
+pymunk (Chipmunk2D, optional: ``pip install .[verify]``) is imported inside
+:func:`simulate_pymunk` only. How its contact model differs from the paper's: doc/theory.md
+(verify_engine).
 """
 
 from dataclasses import dataclass
