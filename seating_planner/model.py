@@ -7,120 +7,20 @@ A :class:`Problem` (part, contacts, time step) becomes the paper's matrices with
 
 from dataclasses import dataclass, field
 import functools
-import math
 from typing import Optional, Sequence, Tuple, TYPE_CHECKING
 
 import numpy as np
 
 from seating_planner.errors import InvalidInputError
+# The conversions live in seating_planner.validation; model re-exports them for its
+# importers (from seating_planner.model import as_scalar, ... keeps working).
+from seating_planner.validation import (  # noqa: F401
+    as_scalar, as_unit_normal, as_vector, UNIT_TOLERANCE)
 
 if TYPE_CHECKING:  # pragma: no cover
     from seating_planner.geometry import Boundary
 
-#: Relative tolerance within which a normal counts as unit length.  Normals
-#: further from unit length are rejected rather than silently normalised.
-UNIT_TOLERANCE = 1e-6
-
 PART_KINDS = ('body', 'point')
-
-
-def as_vector(value, size: int, name: str) -> np.ndarray:
-    """
-    Return ``value`` as a finite, read-only float vector of shape ``(size,)``.
-
-    Parameters
-    ----------
-    value : array_like
-        The input.
-    size : int
-        Required length.
-    name : str
-        Field name used in the error message.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(size,)``, dtype float64, not writeable.
-
-    Raises
-    ------
-    InvalidInputError
-        Wrong shape or a non-finite entry.
-
-    """
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f'expected {size} numbers, got {value!r}', field=name) from exc
-    if arr.shape != (size,):
-        raise InvalidInputError(
-            f'expected {size} numbers, got shape {arr.shape}', field=name)
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError('must be finite (no NaN or inf)', field=name)
-    arr.setflags(write=False)
-    return arr
-
-
-def as_scalar(value, name: str, *, minimum: Optional[float] = None,
-              strict: bool = False) -> float:
-    """
-    Return ``value`` as a finite float, optionally bounded below.
-
-    Parameters
-    ----------
-    value : float
-        The input.
-    name : str
-        Field name used in the error message.
-    minimum : float, optional
-        Lower bound.
-    strict : bool
-        When true the bound is strict (``value > minimum``).
-
-    Returns
-    -------
-    float
-
-    Raises
-    ------
-    InvalidInputError
-        Not a number, non-finite, or below the bound.
-
-    """
-    if isinstance(value, bool):
-        raise InvalidInputError(f'expected a number, got {value!r}', field=name)
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f'expected a number, got {value!r}', field=name) from exc
-    if not math.isfinite(number):
-        raise InvalidInputError('must be finite (no NaN or inf)', field=name)
-    if minimum is not None:
-        if strict and not number > minimum:
-            raise InvalidInputError(f'must be > {minimum:g}, got {number:g}', field=name)
-        if not strict and not number >= minimum:
-            raise InvalidInputError(f'must be >= {minimum:g}, got {number:g}', field=name)
-    return number
-
-
-def as_unit_normal(value, name: str) -> np.ndarray:
-    """
-    Return ``value`` as a read-only unit 2-vector, renormalised within :data:`UNIT_TOLERANCE`.
-
-    Raises
-    ------
-    InvalidInputError
-        Wrong shape, non-finite, or a length further than the tolerance from 1
-        (a wrong normal is more likely a mistake than a rounding error).
-
-    """
-    normal = np.array(as_vector(value, 2, name))
-    length = float(np.hypot(normal[0], normal[1]))
-    if abs(length - 1.0) > UNIT_TOLERANCE:
-        raise InvalidInputError(f'must be a unit vector, got length {length:.6g}', field=name)
-    normal /= length
-    normal.setflags(write=False)
-    return normal
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -16,7 +16,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from seating_planner.errors import InvalidInputError
-from seating_planner.model import as_vector, build_model, DiscreteModel, Problem
+from seating_planner.model import build_model, DiscreteModel, Problem
+from seating_planner.validation import as_vector
 
 #: Largest LCP size enumerated (2^n modes).
 MAX_SIZE = 12

@@ -84,6 +84,7 @@ from seating_planner.errors import DegenerateFixtureError, InvalidInputError
 from seating_planner.geometry import (
     bezier_derivative_ctrl, bezier_eval, bezier_split, Boundary, pose_matrix)
 from seating_planner.polyhedra import cone_facets, ImpulseSet
+from seating_planner.validation import as_friction
 from seating_planner.wrench_bounds import piece_wrench_cones, point_wrenches
 
 __all__ = ['ArcLengthTable', 'compute_push_region', 'contact_frames', 'point_passes',
@@ -630,12 +631,7 @@ def _check_inputs(boundary: Boundary, target: ImpulseSet, pusher_friction: float
         raise InvalidInputError('expected a Boundary', field='part.boundary')
     if not isinstance(target, ImpulseSet):
         raise InvalidInputError('expected an ImpulseSet', field='target')
-    try:
-        mu = float(pusher_friction)
-    except (TypeError, ValueError):
-        raise InvalidInputError('must be a number', field='pusher.friction') from None
-    if not math.isfinite(mu) or mu < 0:
-        raise InvalidInputError(f'must be finite and >= 0, got {mu}', field='pusher.friction')
+    as_friction(pusher_friction, 'pusher.friction')
 
 
 class _PieceLength:

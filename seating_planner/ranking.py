@@ -64,6 +64,7 @@ from seating_planner.geometry import Boundary, cross2, pose_matrix
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
     ArcLengthTable, PushRegionResult, target_cone, TargetCone)
+from seating_planner.validation import as_friction
 
 __all__ = ['PushPoint', 'rank_push_points', 'score_push_point', 'ANGLE_REF',
            'MAGNITUDE_REF', 'POSITION_REF', 'WEIGHTS', 'GRID_POINTS', 'MAGNITUDE_FLOOR',
@@ -466,9 +467,7 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
             or max_points < 1:
         raise InvalidInputError(f'must be an integer >= 1, got {max_points!r}',
                                 field='push_region.max_push_points')
-    mu = float(pusher_friction)
-    if not math.isfinite(mu) or mu < 0:
-        raise InvalidInputError(f'must be finite and >= 0, got {mu}', field='pusher.friction')
+    mu = as_friction(pusher_friction, 'pusher.friction')
     if target.empty:
         return ()
     found = _pose_free_candidates(boundary, region.pieces)

@@ -10,12 +10,16 @@ typing mistake does not silently fall back to a default.
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 from seating_planner.errors import GeometryError, InvalidInputError, ScenarioError
-from seating_planner.model import (
-    as_scalar, Contact, Fixel, Part, Problem, problem_from_fixels)
+from seating_planner.model import Contact, Fixel, Part, Problem, problem_from_fixels
+# Limits and checks live in seating_planner.validation; re-exported here for the
+# importers of seating_planner.scenario (planner, ros_node, tests).
+from seating_planner.validation import (  # noqa: F401
+    as_friction, as_scalar, check_fixels, check_limits, check_magnitude, check_part, check_range,
+    INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, MAX_MAGNITUDE, TIME_STEP_RANGE)
 import yaml
 
 TOP_KEYS = {'name', 'description', 'time_step', 'part', 'contacts', 'fixels', 'pusher',
@@ -28,15 +32,6 @@ PUSHER_KEYS = {'friction'}
 REGION_KEYS = {'resolution', 'max_push_points', 'require_stability', 'check_certainty',
                'simulate_substeps', 'time_budget'}
 
-#: Largest accepted magnitude of a coordinate, gap or speed [m, m/s, rad/s]: far beyond any
-#: fixture, and small enough that the solvers' products stay finite (1e300 overflows them).
-MAX_MAGNITUDE = 1e6
-#: Largest accepted Coulomb friction coefficient [-].
-MAX_FRICTION = 100.0
-#: Accepted ranges (inclusive) of the mass [kg], the inertia [kg m^2] and the time step [s].
-MASS_RANGE = (1e-9, 1e9)
-INERTIA_RANGE = (1e-12, 1e12)
-TIME_STEP_RANGE = (1e-9, 1e6)
 #: Default planning time budget of :class:`PushRegionConfig` [s].
 DEFAULT_TIME_BUDGET = 2.0
 
@@ -49,8 +44,7 @@ class PusherConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields."""
-        object.__setattr__(self, 'friction', as_scalar(
-            self.friction, 'pusher.friction', minimum=0.0))
+        object.__setattr__(self, 'friction', as_friction(self.friction, 'pusher.friction'))
 
 
 @dataclass(frozen=True)
@@ -138,115 +132,6 @@ class Scenario:
     push_region: PushRegionConfig = PushRegionConfig()
     fixels: Tuple[Fixel, ...] = ()
     name: str = field(default='scenario')
-
-
-def check_range(value: float, field: str, low: float, high: float) -> None:
-    """
-    Refuse a number outside ``[low, high]``.
-
-    Raises
-    ------
-    InvalidInputError
-        Naming ``field``.
-
-    """
-    if not low <= value <= high:
-        raise InvalidInputError(f'must be from {low:g} to {high:g}, got {value:g}', field=field)
-
-
-def check_magnitude(values: Any, field: str, limit: float = MAX_MAGNITUDE) -> None:
-    """
-    Refuse finite values of magnitude above ``limit`` (default :data:`MAX_MAGNITUDE`).
-
-    Raises
-    ------
-    InvalidInputError
-        Naming ``field`` and the largest value.
-
-    """
-    if isinstance(values, (float, int)):      # the common scalar case, without numpy
-        largest = abs(float(values))
-    else:
-        arr = np.abs(np.asarray(values, dtype=float))
-        largest = float(np.max(arr)) if arr.size else 0.0
-    if largest > limit:
-        raise InvalidInputError(f'must be within +-{limit:g}, got a value of magnitude '
-                                f'{largest:.6g}', field=field)
-
-
-def check_fixels(part: Part, fixels: Sequence[Fixel], field: str = 'fixels') -> None:
-    """
-    Refuse fixels that cannot make a problem for ``part``, before their rays are cast.
-
-    Casting the normal rays costs time in the number of fixels times the
-    number of boundary segments, so the count is checked first.
-
-    Raises
-    ------
-    InvalidInputError
-        Not exactly one fixel per degree of freedom (``field``), or a position
-        or friction out of range (``fixels[i].position``, ``fixels[i].friction``).
-
-    """
-    count, dof = len(fixels), part.dof
-    if count != dof:
-        raise InvalidInputError(
-            f'a {part.kind} part has {dof} degrees of freedom and needs exactly {dof} fixels '
-            f'(one for each of its {dof} contacts), got {count}', field=field)
-    _check_fixel_values(fixels)
-
-
-def _check_fixel_values(fixels: Sequence[Fixel]) -> None:
-    for fixel in fixels:
-        check_magnitude(fixel.position, f'{fixel.name}.position')
-        check_magnitude(fixel.friction, f'{fixel.name}.friction', MAX_FRICTION)
-
-
-def check_part(part: Part) -> None:
-    """
-    Refuse a part whose numbers are out of the ranges the solvers handle.
-
-    Raises
-    ------
-    InvalidInputError
-        ``part.mass``, ``part.inertia`` outside :data:`MASS_RANGE`,
-        :data:`INERTIA_RANGE`; ``part.velocity``, ``part.pose`` (position) or
-        ``part.boundary.points`` above :data:`MAX_MAGNITUDE`.
-
-    """
-    check_range(part.mass, 'part.mass', *MASS_RANGE)
-    if part.kind == 'body':
-        check_range(part.inertia, 'part.inertia', *INERTIA_RANGE)
-    check_magnitude(part.velocity, 'part.velocity')
-    check_magnitude(part.pose[:2], 'part.pose')
-    if part.boundary is not None:
-        check_magnitude(part.boundary.points, 'part.boundary.points')
-
-
-def check_limits(scenario: 'Scenario') -> None:
-    """
-    Refuse a scenario whose numbers are out of the ranges the solvers handle.
-
-    Called by :meth:`seating_planner.planner.Planner.plan`; every value of a
-    validated scenario is finite, but values like 1e300 overflow the solvers.
-
-    Raises
-    ------
-    InvalidInputError
-        Naming the field: the part (:func:`check_part`), the time step
-        (:data:`TIME_STEP_RANGE`), a contact's point, gap or friction, a
-        fixel, or the pusher friction (:data:`MAX_FRICTION`).
-
-    """
-    problem = scenario.problem
-    check_part(problem.part)
-    check_range(problem.time_step, 'time_step', *TIME_STEP_RANGE)
-    for contact in problem.contacts:
-        check_magnitude(contact.point, f'{contact.name}.point')
-        check_magnitude(contact.gap, f'{contact.name}.gap')
-        check_magnitude(contact.friction, f'{contact.name}.friction', MAX_FRICTION)
-    _check_fixel_values(scenario.fixels)
-    check_magnitude(scenario.pusher.friction, 'pusher.friction', MAX_FRICTION)
 
 
 def _check_keys(data: Any, allowed: set, where: str) -> Mapping:

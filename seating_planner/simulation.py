@@ -13,7 +13,8 @@ import numpy as np
 
 from seating_planner.errors import SolverError
 from seating_planner.lcp import LCPResult, solve_lcp
-from seating_planner.model import as_vector, build_model, DiscreteModel, Problem
+from seating_planner.model import build_model, DiscreteModel, Problem
+from seating_planner.validation import as_vector
 
 #: End-of-step gaps at or below this (relative to the initial gap scale) count as closed.
 SEATED_TOL = 1e-9

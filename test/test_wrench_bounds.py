@@ -175,8 +175,8 @@ def test_point_wrenches():
 @pytest.mark.parametrize('ctrl, mu, field', [
     (np.zeros((2, 4)), 0.1, 'ctrl'),
     (np.full((1, 2, 2), np.nan), 0.1, 'ctrl'),
-    (np.zeros((1, 2, 2)), -0.1, 'pusher_friction'),
-    (np.zeros((1, 2, 2)), np.inf, 'pusher_friction'),
+    (np.zeros((1, 2, 2)), -0.1, 'pusher.friction'),
+    (np.zeros((1, 2, 2)), np.inf, 'pusher.friction'),
 ])
 def test_invalid_inputs(ctrl, mu, field):
     with pytest.raises(InvalidInputError) as err:
