@@ -1,0 +1,299 @@
+"""
+Ray casting against boundaries, and the contacts of fixels with a part.
+
+Exact ray-segment intersections from the roots of the Bezier segments; a fixel's gap is
+the distance along its normal ray to the part (:func:`fixel_contacts`).
+"""
+
+from dataclasses import dataclass
+from typing import Tuple, TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from seating_planner.errors import GeometryError, InvalidInputError
+from seating_planner.geometry.bezier import (
+    _bernstein_scalar, _roots_unit_interval, bezier_eval, RELATIVE_TOLERANCE)
+from seating_planner.geometry.frames import cross2, pose_matrix, to_fixture
+
+if TYPE_CHECKING:  # pragma: no cover
+    from seating_planner.geometry.boundary import Boundary
+
+
+@dataclass(frozen=True)
+class _Cast:
+    """Batched result of casting ``k`` rays (part frame, unit directions)."""
+
+    hit: np.ndarray        # (k,) bool: the forward ray (s >= 0) meets the boundary
+    distance: np.ndarray   # (k,) first hit distance (NaN if none)
+    segment: np.ndarray    # (k,) int segment of the first hit (-1 if none)
+    tau: np.ndarray        # (k,) local parameter of the first hit (NaN if none)
+    crossings: np.ndarray  # (k,) int boundary crossings of the forward ray, s > tolerance
+    on_line: np.ndarray    # (k,) bool: the origin lies on the boundary (|s| <= tolerance)
+    tolerance: np.ndarray  # (k,) the distance tolerance used
+
+
+def _cast(bez: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> _Cast:
+    r"""
+    Cast rays against Bezier segments, all in the same frame.
+
+    Parameters
+    ----------
+    bez : numpy.ndarray, shape (n, d + 1, 2)
+        Segments of a closed curve, in order.
+    origins, dirs : numpy.ndarray, shape (k, 2)
+        Ray origins and unit directions.
+
+    Notes
+    -----
+    For ray ``r`` and segment ``i`` the signed distance of the curve from the
+    line and the coordinate along the line,
+
+    .. math::
+
+        f(\tau) = \hat{d} \times (B_i(\tau) - o), \qquad
+        s(\tau) = \hat{d} \cdot (B_i(\tau) - o),
+
+    are polynomials of the segment's degree whose Bernstein coefficients are
+    those expressions applied to the control points.  Intersections with the
+    line are the real roots of ``f`` in [0, 1]; a segment lying on the line
+    (``f`` identically zero) contributes its ends and the roots of ``s``.
+    Crossings are counted with the half-open rule: the curve is split at the
+    roots into pieces classified as *above* (``f > tol``) or not, and every
+    change of class around the closed curve at a point with ``s > tol`` is a
+    crossing (tangencies give two changes at one point, so parity is robust).
+
+    """
+    k, n, d1 = origins.shape[0], bez.shape[0], bez.shape[1]
+    rel = bez[None, :, :, :] - origins[:, None, None, :]           # (k, n, d+1, 2)
+    tol = RELATIVE_TOLERANCE * np.max(np.abs(rel), axis=(1, 2, 3))  # (k,)
+    dd = dirs[:, None, None, :]
+    f = cross2(dd, rel)                                            # (k, n, d+1)
+    s = np.sum(dd * rel, axis=-1)                                  # (k, n, d+1)
+    fr = _roots_unit_interval(f.reshape(k * n, d1)).reshape(k, n, 3)
+    flat = np.max(np.abs(f), axis=2) <= tol[:, None]               # (k, n) segment on the line
+    fr[flat] = np.nan
+    cand = np.full((k, n, 8), np.nan)
+    cand[:, :, :3] = fr
+    if np.any(flat):
+        sub = np.full((int(np.count_nonzero(flat)), 5), np.nan)
+        sub[:, 0] = 0.0
+        sub[:, 1] = 1.0
+        sub[:, 2:] = _roots_unit_interval(s[flat])
+        cand[flat, 3:] = sub
+    ok = ~np.isnan(cand)
+    s_c = _bernstein_scalar(s[:, :, None, :], np.where(ok, cand, 0.0))   # (k, n, 8)
+    s_c = np.where(ok, s_c, np.nan)
+    tol3 = tol[:, None, None]
+    on_line = np.any(np.abs(s_c) <= tol3, axis=(1, 2))
+    fwd = ok & (s_c >= -tol3)
+    s_f = np.where(fwd, np.maximum(s_c, 0.0), np.inf).reshape(k, n * 8)
+    best = np.argmin(s_f, axis=1)
+    hit = np.isfinite(s_f[np.arange(k), best])
+    distance = np.where(hit, s_f[np.arange(k), best], np.nan)
+    distance = np.where(distance <= tol, 0.0, distance)
+    segment = np.where(hit, best // 8, -1)
+    tau = np.where(hit, cand.reshape(k, n * 8)[np.arange(k), best], np.nan)
+    # Crossing count of the forward ray (half-open rule on the sign of f).
+    brk = np.concatenate([np.zeros((k, n, 1)), np.where(np.isnan(fr), 1.0, fr),
+                          np.ones((k, n, 1))], axis=2)
+    brk = np.sort(brk, axis=2)                                     # (k, n, 5)
+    mid = 0.5 * (brk[:, :, :-1] + brk[:, :, 1:])                   # (k, n, 4)
+    above = _bernstein_scalar(f[:, :, None, :], mid) > tol3
+    above = above.reshape(k, n * 4)
+    change = above != np.roll(above, -1, axis=1)
+    s_at = _bernstein_scalar(s[:, :, None, :], brk[:, :, 1:]).reshape(k, n * 4)
+    crossings = np.sum(change & (s_at > tol[:, None]), axis=1)
+    return _Cast(hit=hit, distance=distance, segment=segment.astype(int), tau=tau,
+                 crossings=crossings.astype(int), on_line=on_line, tolerance=tol)
+
+
+@dataclass(frozen=True)
+class RayHit:
+    """
+    First intersection of a ray with a placed boundary.
+
+    Attributes
+    ----------
+    distance : float
+        Euclidean distance from the ray origin to the hit point (0 when the
+        origin is on the boundary, within ``1e-12`` relative).
+    segment : int
+        Segment hit.
+    tau : float
+        Local parameter of the hit on that segment.
+    point : numpy.ndarray, shape (2,)
+        Hit point, fixture frame (evaluated on the curve).
+    crossings : int
+        Number of boundary crossings of the whole forward ray beyond the origin
+        (odd means the origin is inside the part).
+
+    """
+
+    distance: float
+    segment: int
+    tau: float
+    point: np.ndarray
+    crossings: int
+
+
+def _rays_part_frame(pose: npt.ArrayLike, origins: np.ndarray,
+                     directions: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    rot, trans = pose_matrix(pose)
+    return (origins - trans) @ rot, directions @ rot
+
+
+def ray_hit(boundary: 'Boundary', pose: npt.ArrayLike, origin: npt.ArrayLike,
+            direction: npt.ArrayLike) -> RayHit | None:
+    r"""
+    Return the first intersection of a ray with the boundary placed at ``pose``.
+
+    The ray is :math:`o + s \hat{d}`, :math:`s \ge 0`, in the fixture frame.  It is
+    mapped into the part frame and intersected exactly with every segment:
+    polygon edges through the linear equation :math:`\hat{d} \times (B(\tau) - o) = 0`
+    (a 2x2 solve), cubic segments through the real roots in [0, 1] of the cubic
+    :math:`\hat{d}_\perp \cdot (B(\tau) - o) = 0` (batched companion-matrix
+    eigenvalues, polished by Newton steps).
+
+    Parameters
+    ----------
+    boundary : Boundary
+        The part boundary (part frame).
+    pose : array_like, shape (3,)
+        Part pose ``(x, y, theta)``.
+    origin : array_like, shape (2,)
+        Ray origin, fixture frame.
+    direction : array_like, shape (2,)
+        Ray direction, fixture frame (any nonzero length; normalised).
+
+    Returns
+    -------
+    RayHit or None
+        None when the forward ray misses the boundary.
+
+    """
+    o = np.asarray(origin, dtype=float)
+    d = np.asarray(direction, dtype=float)
+    if o.shape != (2,) or not np.all(np.isfinite(o)):
+        raise InvalidInputError('origin must be two finite numbers', field='origin')
+    norm = float(np.linalg.norm(d)) if d.shape == (2,) else 0.0
+    if not np.isfinite(norm) or norm == 0.0:
+        raise InvalidInputError('direction must be a finite nonzero 2-vector',
+                                field='direction')
+    op, dp = _rays_part_frame(pose, o[None, :], (d / norm)[None, :])
+    cast = _cast(boundary.bezier(), op, dp)
+    if not cast.hit[0]:
+        return None
+    seg, tau = int(cast.segment[0]), float(cast.tau[0])
+    point = to_fixture(pose, boundary.evaluate(seg, tau)[0])
+    return RayHit(distance=float(cast.distance[0]), segment=seg, tau=tau, point=point,
+                  crossings=int(cast.crossings[0]))
+
+
+@dataclass(frozen=True)
+class FixelGeometry:
+    """
+    Where the fixels' normal rays meet the part (fixture frame).
+
+    Attributes
+    ----------
+    gaps : numpy.ndarray, shape (k,)
+        Distance from each fixel along its unit normal to the part (0 in contact).
+    points : numpy.ndarray, shape (k, 2)
+        Hit points on the part boundary.
+    r : numpy.ndarray, shape (k, 2)
+        Hit points relative to the centre of mass, :math:`r_i = p_i - (x, y)`.
+    segments : numpy.ndarray, shape (k,)
+        Boundary segment of each hit.
+    taus : numpy.ndarray, shape (k,)
+        Local parameter of each hit.
+
+    """
+
+    gaps: np.ndarray
+    points: np.ndarray
+    r: np.ndarray
+    segments: np.ndarray
+    taus: np.ndarray
+
+
+def fixel_contacts(boundary: 'Boundary', pose: npt.ArrayLike, positions: npt.ArrayLike,
+                   normals: npt.ArrayLike) -> FixelGeometry:
+    r"""
+    Return the gaps and prospective contact points of fixels against a placed part.
+
+    Fixel ``i`` at :math:`f_i` with unit inward normal :math:`\hat{n}_i` (pointing
+    from the fixel into the part) casts the ray :math:`f_i + g \hat{n}_i`,
+    :math:`g \ge 0`; its gap is the first :math:`g` where the ray meets the
+    boundary placed at ``pose``, and the hit point is the contact point the part
+    reaches when the gap closes by translation along the normal.
+
+    Parameters
+    ----------
+    boundary : Boundary
+        Part boundary (part frame).
+    pose : array_like, shape (3,)
+        Part pose ``(x, y, theta)`` in the fixture frame.
+    positions : array_like, shape (k, 2)
+        Fixel positions, fixture frame.
+    normals : array_like, shape (k, 2)
+        Fixel normals into the part, fixture frame (nonzero; normalised here).
+
+    Returns
+    -------
+    FixelGeometry
+
+    Raises
+    ------
+    GeometryError
+        ``field='fixels'`` for malformed arrays; ``field='fixels[i]'`` when
+        fixel ``i`` is not finite, has a zero normal, its normal ray misses the
+        part, or it lies inside the part (penetration; the depth along the
+        normal is given).  A fixel within ``1e-12`` (relative) of the boundary
+        has gap 0 and is accepted.
+
+    """
+    try:
+        pos = np.array(positions, dtype=float)
+        nrm = np.array(normals, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise GeometryError(f'fixel positions and normals must be numbers: {exc}',
+                            field='fixels') from None
+    if pos.ndim != 2 or pos.shape[1] != 2 or nrm.shape != pos.shape:
+        raise GeometryError(f'fixel positions and normals must both have shape (k, 2), got '
+                            f'{pos.shape} and {nrm.shape}', field='fixels')
+    k = pos.shape[0]
+    finite = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(nrm), axis=1)
+    if not np.all(finite):
+        i = int(np.argmin(finite))
+        raise GeometryError('fixel position and normal must be finite', field=f'fixels[{i}]')
+    length = np.linalg.norm(nrm, axis=1)
+    if np.any(length == 0):
+        i = int(np.argmax(length == 0))
+        raise GeometryError('fixel normal is zero', field=f'fixels[{i}]')
+    unit = nrm / length[:, None] if k else nrm
+    rot, trans = pose_matrix(pose)
+    if k == 0:
+        empty = np.zeros((0, 2))
+        return FixelGeometry(np.zeros(0), empty, empty, np.zeros(0, int), np.zeros(0))
+    op, dp = _rays_part_frame(pose, np.vstack([pos, pos]), np.vstack([unit, -unit]))
+    cast = _cast(boundary.bezier(), op, dp)
+    for i in range(k):
+        if cast.on_line[i]:
+            continue
+        if cast.crossings[i] % 2 == 1:
+            depth = cast.distance[k + i]
+            raise GeometryError(
+                f'fixel at {pos[i].tolist()} lies inside the part at pose '
+                f'{np.asarray(pose, dtype=float).tolist()} (penetration {depth:.6g} m '
+                f'along the fixel normal)', field=f'fixels[{i}]')
+        if not cast.hit[i]:
+            raise GeometryError(
+                f'the normal ray of the fixel at {pos[i].tolist()} in direction '
+                f'{unit[i].tolist()} misses the part (does the normal point toward the '
+                f'part?)', field=f'fixels[{i}]')
+    seg = cast.segment[:k]
+    tau = cast.tau[:k]
+    gaps = np.where(cast.on_line[:k], 0.0, cast.distance[:k])
+    points = bezier_eval(boundary.bezier()[seg], tau) @ rot.T + trans
+    return FixelGeometry(gaps=gaps, points=points, r=points - trans, segments=seg, taus=tau)
