@@ -82,7 +82,7 @@ import numpy.typing as npt
 
 from seating_planner.errors import DegenerateFixtureError, InvalidInputError
 from seating_planner.geometry import (
-    bezier_derivative_ctrl, bezier_eval, bezier_split, Boundary, pose_matrix)
+    bezier_derivative_ctrl, bezier_eval, bezier_split, Boundary, gauss_arc_lengths, pose_matrix)
 from seating_planner.polyhedra import cone_facets, ImpulseSet
 from seating_planner.validation import as_friction
 from seating_planner.wrench_bounds import piece_wrench_cones, point_wrenches
@@ -108,9 +108,8 @@ _DOT_TOL = 1e-12
 #: Deepest subdivision level (the parameter width is then 2^-60).
 MAX_LEVEL = 60
 
-_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
-_GAUSS_U = 0.5 * (_GAUSS_NODES + 1.0)
-_GAUSS_W = 0.5 * _GAUSS_WEIGHTS
+#: Gauss-Legendre points of the arc-length table's quadrature (per table interval).
+_TABLE_ORDER = 8
 
 #: Sub-intervals per curved segment of the arc-length table.
 _TABLE_INTERVALS = 32
@@ -280,28 +279,6 @@ class SampledRegion:
 # Arc length
 # ----------------------------------------------------------------------------------------------
 
-def _gauss_lengths(hodo: np.ndarray, tau0: np.ndarray, tau1: np.ndarray) -> np.ndarray:
-    """
-    Arc lengths by 8-point Gauss-Legendre quadrature.
-
-    Parameters
-    ----------
-    hodo : numpy.ndarray
-        ``(k, d, 2)`` hodograph control vectors of each piece's segment.
-    tau0, tau1 : numpy.ndarray
-        ``(k,)`` parameter intervals.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(k,)`` lengths (exact for straight segments).
-
-    """
-    tt = tau0[:, None] + (tau1 - tau0)[:, None] * _GAUSS_U[None, :]
-    speed = np.linalg.norm(bezier_eval(hodo[:, None], tt), axis=-1)
-    return (tau1 - tau0) * (speed @ _GAUSS_W)
-
-
 @dataclass(frozen=True)
 class ArcLengthTable:
     r"""
@@ -309,7 +286,8 @@ class ArcLengthTable:
 
     The boundary is walked segment by segment from segment 0, :math:`\tau = 0`.
     Curved segments are cut into 32 equal parameter intervals whose lengths are
-    tabulated by 8-point Gauss–Legendre quadrature; a position is the table
+    tabulated by 8-point Gauss–Legendre quadrature
+    (:func:`seating_planner.geometry.gauss_arc_lengths`); a position is the table
     entry below it plus one more quadrature on the rest (about 1e-12 relative
     for a smooth cubic).  Straight segments are exact.
 
@@ -341,7 +319,7 @@ class ArcLengthTable:
         seg = np.repeat(np.arange(n), q)
         t0 = np.tile(grid[:-1], n)
         t1 = np.tile(grid[1:], n)
-        lengths = _gauss_lengths(hodo[seg], t0, t1).reshape(n, q)
+        lengths = gauss_arc_lengths(hodo[seg], t0, t1, order=_TABLE_ORDER).reshape(n, q)
         cumulative = np.concatenate([np.zeros((n, 1)), np.cumsum(lengths, axis=1)], axis=1)
         starts = np.concatenate([[0.0], np.cumsum(cumulative[:, -1])])
         return cls(boundary=boundary, grid=grid, cumulative=cumulative, starts=starts)
@@ -364,7 +342,8 @@ class ArcLengthTable:
         q = len(self.grid) - 1
         j = np.minimum((tau * q).astype(int), q - 1)
         hodo = bezier_derivative_ctrl(self.boundary.bezier()[seg])
-        return self.cumulative[seg, j] + _gauss_lengths(hodo, self.grid[j], tau)
+        return self.cumulative[seg, j] + gauss_arc_lengths(hodo, self.grid[j], tau,
+                                                           order=_TABLE_ORDER)
 
     def position(self, segments: npt.ArrayLike, taus: npt.ArrayLike) -> np.ndarray:
         r"""Return the arc-length position :math:`s(i, \tau)` along the boundary, ``(k,)``."""
@@ -634,32 +613,6 @@ def _check_inputs(boundary: Boundary, target: ImpulseSet, pusher_friction: float
     as_friction(pusher_friction, 'pusher.friction')
 
 
-class _PieceLength:
-    """Arc lengths of Bezier pieces from their own control points (16-point Gauss)."""
-
-    _cache: dict = {}
-
-    @classmethod
-    def of_degree(cls, degree: int) -> '_PieceLength':
-        """Return the (cached) quadrature for pieces of ``degree``."""
-        if degree not in cls._cache:
-            cls._cache[degree] = cls(degree)
-        return cls._cache[degree]
-
-    def __init__(self, degree: int) -> None:
-        nodes, weights = np.polynomial.legendre.leggauss(16)
-        u = 0.5 * (nodes + 1.0)
-        j = np.arange(degree)
-        comb = np.array([math.comb(degree - 1, int(i)) for i in j], dtype=float)
-        # Hodograph basis: B'(u) = degree * sum_j b_{j, d-1}(u) (B_{j+1} - B_j).
-        self.basis = degree * comb * u[:, None] ** j * (1.0 - u[:, None]) ** (degree - 1 - j)
-        self.weights = 0.5 * weights
-
-    def __call__(self, ctrl: np.ndarray) -> np.ndarray:
-        speed = np.linalg.norm(self.basis @ np.diff(ctrl, axis=1), axis=-1)   # (k, 16)
-        return speed @ self.weights
-
-
 #: Levels of the piece cache hold at most this many pieces (all the pieces of the level).
 MAX_CACHED_LEVEL_PIECES = 4096
 
@@ -681,7 +634,6 @@ class _PieceLevels:
 
     def __init__(self, boundary: Boundary, pusher_friction: float) -> None:
         self._friction = pusher_friction
-        self._length = _PieceLength.of_degree(boundary.degree)
         first = (np.asarray(boundary.bezier()),) + self.pieces(boundary.bezier())
         for arr in first[1:]:
             arr.setflags(write=False)
@@ -691,7 +643,8 @@ class _PieceLevels:
     def pieces(self, ctrl: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the part-frame cone rays ``(k, 4, 3)``, validity and lengths of pieces."""
         cones = piece_wrench_cones(ctrl, self._friction)
-        return cones.rays, cones.valid, self._length(ctrl)
+        # Arc length from the piece's own control points: the whole of its Bezier curve.
+        return cones.rays, cones.valid, gauss_arc_lengths(bezier_derivative_ctrl(ctrl))
 
     def level(self, level: int) -> Optional[tuple]:
         """Return ``(ctrl, rays, valid, length)`` of the pieces of ``level`` (None: too many)."""
@@ -790,7 +743,8 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     Casteljau's algorithm (:func:`seating_planner.geometry.bezier_split` applied
     to the piece's own control points, which keeps their original
     ``(segment, tau0, tau1)``).  Arc lengths are 16-point Gauss-Legendre
-    quadratures on each piece (exact for straight segments).  Pieces are
+    quadratures on each piece (:func:`seating_planner.geometry.gauss_arc_lengths`, exact
+    for straight segments).  Pieces are
     split and their cones built in the part frame; the cones are then rotated
     to the fixture frame (:func:`_rotate_rays`).  The part-frame pieces do
     not depend on the pose or the target: they are kept per boundary and

@@ -5,8 +5,9 @@ The boundary segments of :mod:`seating_planner.geometry.boundary` are Bezier cur
 degree 1 or 3; :func:`bezier_arc_lengths` is the library's one arc-length quadrature.
 """
 
+import functools
 import math
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -15,8 +16,8 @@ import numpy.typing as npt
 #: Relative tolerance (times the geometric scale) of coincidence and on-boundary tests.
 RELATIVE_TOLERANCE = 1e-12
 
-_GAUSS_ORDER = 16
-_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(_GAUSS_ORDER)
+#: Gauss-Legendre order of :func:`gauss_arc_lengths` unless the caller picks another.
+GAUSS_ORDER = 16
 
 
 def _bernstein(degree: int, t: np.ndarray) -> np.ndarray:
@@ -269,25 +270,77 @@ def _roots_unit_interval(bern: np.ndarray) -> np.ndarray:
     return np.sort(t, axis=1)
 
 
+@functools.lru_cache(maxsize=None)
+def _gauss_rule(order: int, panels: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Return nodes in [0, 1] and weights summing to 1 of composite Gauss-Legendre (read-only)."""
+    nodes, weights = np.polynomial.legendre.leggauss(order)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    u = ((edges[:-1, None] + edges[1:, None]) / 2
+         + (edges[1:, None] - edges[:-1, None]) / 2 * nodes).ravel()
+    w = np.tile(weights, panels) / (2 * panels)
+    u.setflags(write=False)
+    w.setflags(write=False)
+    return u, w
+
+
+@functools.lru_cache(maxsize=None)
+def _hodograph_basis(degree: int, order: int) -> np.ndarray:
+    """Return the Bernstein basis of ``degree`` at the nodes of the one-panel rule (read-only)."""
+    basis = _bernstein(degree, _gauss_rule(order, 1)[0])
+    basis.setflags(write=False)
+    return basis
+
+
+def gauss_arc_lengths(hodo: np.ndarray, tau0: Optional[np.ndarray] = None,
+                      tau1: Optional[np.ndarray] = None, *, order: int = GAUSS_ORDER,
+                      panels: int = 1) -> np.ndarray:
+    r"""
+    Return arc lengths by composite Gauss-Legendre quadrature: the library's one rule.
+
+    .. math:: L_k = \int_{\tau_{0,k}}^{\tau_{1,k}} |h_k(\tau)|\, d\tau
+              \approx (\tau_1 - \tau_0) \sum_j w_j\, |h_k(\tau_0 + (\tau_1 - \tau_0) u_j)|
+
+    Parameters
+    ----------
+    hodo : numpy.ndarray
+        ``(k, d, 2)`` hodograph control vectors (:func:`bezier_derivative_ctrl`).
+    tau0, tau1 : numpy.ndarray, optional
+        ``(k,)`` parameter intervals; both omitted: the whole curve, ``[0, 1]``, evaluated
+        with a cached basis (the fast path for many short pieces).
+    order : int
+        Gauss-Legendre points per panel (exact for polynomial speeds of degree
+        ``2 order - 1``, so for straight segments).
+    panels : int
+        Equal panels of the interval.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k,)`` lengths; negative where ``tau1 < tau0``.
+
+    """
+    u, w = _gauss_rule(order, panels)
+    if tau0 is None and tau1 is None and panels == 1:
+        speed = np.linalg.norm(_hodograph_basis(hodo.shape[1] - 1, order) @ hodo, axis=-1)
+        return speed @ w
+    tau0 = np.zeros(len(hodo)) if tau0 is None else tau0
+    tau1 = np.ones(len(hodo)) if tau1 is None else tau1
+    tt = tau0[:, None] + (tau1 - tau0)[:, None] * u[None, :]
+    speed = np.linalg.norm(bezier_eval(hodo[:, None], tt), axis=-1)
+    return (tau1 - tau0) * (speed @ w)
+
+
 def bezier_arc_lengths(bez: np.ndarray, tau0: np.ndarray, tau1: np.ndarray) -> np.ndarray:
     """
     Return arc lengths of Bezier curves ``bez (m, d+1, 2)`` between ``tau0`` and ``tau1`` ``(m,)``.
 
-    Composite 16-point Gauss-Legendre quadrature of the speed, doubling the panels until two
+    :func:`gauss_arc_lengths` with 16 points a panel, doubling the panels until two
     successive estimates agree to 1e-13 relative; negative where ``tau1 < tau0``.
     """
     hodo = bezier_derivative_ctrl(bez)
     previous = None
     for level in range(13):
-        panels = 2 ** level
-        edges = np.linspace(0.0, 1.0, panels + 1)
-        # Quadrature nodes in [0, 1]: (panels * order,), weights summing to 1.
-        u = ((edges[:-1, None] + edges[1:, None]) / 2
-             + (edges[1:, None] - edges[:-1, None]) / 2 * _GAUSS_NODES).ravel()
-        w = (np.tile(_GAUSS_WEIGHTS, panels) / (2 * panels))
-        tt = tau0[:, None] + (tau1 - tau0)[:, None] * u[None, :]
-        speed = np.linalg.norm(bezier_eval(hodo[:, None], tt), axis=2)
-        length = (tau1 - tau0) * (speed @ w)
+        length = gauss_arc_lengths(hodo, tau0, tau1, panels=2 ** level)
         if previous is not None and np.all(
                 np.abs(length - previous) <= 1e-13 * np.maximum(np.abs(length), 1e-300)):
             return length
