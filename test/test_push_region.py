@@ -519,7 +519,7 @@ def test_a_subdivision_cut_short_by_max_pieces_is_never_reused():
 
 @pytest.mark.parametrize('cap', [1, 16, 64])
 def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatch):
-    import seating_planner.push_region as pr
+    import seating_planner.push_region.pieces as pr    # where the piece cache lives
     problem, result = scenario('egg')
     part = problem.part
 

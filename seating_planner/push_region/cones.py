@@ -1,0 +1,235 @@
+"""
+Cone tests of the push-region search: does a piece's wrench cone meet the target set.
+
+Certificates for *in* (every ray of the cone meets S) and *out* (an exact separating
+plane, or a facet that no ray can cross), batched over the pieces of a level. The proofs:
+doc/theory.md (push_region).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from seating_planner.errors import DegenerateFixtureError, InvalidInputError
+from seating_planner.polyhedra import cone_facets, ImpulseSet
+
+
+#: Piece statuses, in the order of the integer codes used internally.
+STATUSES = ('in', 'out', 'partial')
+
+
+_IN, _OUT, _PARTIAL, _UNDECIDED = 0, 1, 2, 3
+
+
+#: A separating normal must make an angle of at least this (radians, as a dot
+#: product of unit vectors) with every generator of the piece cone.  It is well
+#: above the 1e-9 tolerance of :meth:`ImpulseSet.ray_intervals`, so a piece
+#: declared *out* never holds a point that the point test accepts by rounding.
+OUT_MARGIN = 1e-7
+
+
+#: Tolerance on the dot products of unit vectors in the separating-plane test.
+_DOT_TOL = 1e-12
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+
+
+@dataclass(frozen=True)
+class TargetCone:
+    r"""
+    The closure of :math:`K = \operatorname{cone}(S)`, prepared for the cone tests.
+
+    Attributes
+    ----------
+    empty : bool
+        S is empty (K = {0}).
+    whole : bool
+        The origin is inside S, so K is the whole space.
+    generators : numpy.ndarray
+        ``(g, 3)`` unit generators :math:`s_j` of K: the nonzero vertices and
+        the recession rays of S.
+    facets : numpy.ndarray
+        ``(f, 3)`` unit inward facet normals of K (``K = {x : F x >= 0}``).
+    cross_maps : numpy.ndarray
+        ``(3, 3 g)``, :math:`c\,X = (c \times s_1, \dots, c \times s_g)`.
+    blocking : numpy.ndarray
+        ``(k, 3)`` the facet normals :math:`A_k` of S with :math:`b_k > 0`: every
+        impulse of S has :math:`A_k p \ge b_k > 0`, so no ray in the closed
+        half-space :math:`A_k x \le 0` meets S.
+
+    """
+
+    empty: bool
+    whole: bool
+    generators: np.ndarray
+    facets: np.ndarray
+    cross_maps: np.ndarray
+    blocking: np.ndarray
+
+
+def target_cone(target: ImpulseSet) -> TargetCone:
+    """
+    Return the closed cone of ``target`` (3-D), computed once per call of the region search.
+
+    Raises
+    ------
+    InvalidInputError
+        The target is not 3-D.
+
+    """
+    none = np.zeros((0, 3))
+    if target.empty:
+        return TargetCone(True, False, none, none, np.zeros((3, 0)), none)
+    if target.dim != 3:
+        raise InvalidInputError(f'the target set must be 3-dimensional (fx, fy, moment), '
+                                f'got dimension {target.dim}', field='target')
+    scale = 1.0 + float(np.max(np.abs(target.b), initial=0.0))
+    if float(target.margin(np.zeros(3))) > 1e-9 * scale:
+        return TargetCone(False, True, none, none, np.zeros((3, 0)), none)
+    verts = np.asarray(target.vertices, dtype=float).reshape(-1, 3)
+    big = np.linalg.norm(verts, axis=1) > 1e-12 * scale
+    gens = _unit(np.vstack([verts[big], np.asarray(target.generators, float).reshape(-1, 3)]))
+    gens = gens[np.linalg.norm(gens, axis=1) > 0]
+    try:
+        facets = cone_facets(gens)
+    except DegenerateFixtureError:
+        # Not full-dimensional: all pair normals that support the cone.
+        i, j = np.triu_indices(len(gens), 1)
+        pairs = _unit(np.cross(gens[i], gens[j]))
+        pairs = pairs[np.linalg.norm(pairs, axis=1) > 0]
+        facets = np.vstack([pairs, -pairs])
+        facets = facets[np.all(facets @ gens.T >= -_DOT_TOL, axis=1)]
+    zero = np.zeros(len(gens))
+    sx, sy, sz = gens.T
+    # Row k of the map of s: the k-th component of c contributes to c x s.
+    maps = np.stack([np.stack([zero, -sz, sy], axis=1),
+                     np.stack([sz, zero, -sx], axis=1),
+                     np.stack([-sy, sx, zero], axis=1)])          # (3, g, 3)
+    positive = target.b > 1e-9 * scale
+    return TargetCone(False, False, gens, facets, maps.reshape(3, 3 * len(gens)),
+                      np.asarray(target.A, dtype=float)[positive])
+
+
+_PAIR_I, _PAIR_J = np.triu_indices(4, 1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of ``(..., 3)`` arrays (cheaper than :func:`numpy.cross` on small ones)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def separated_from_cone(rays: np.ndarray, generators: np.ndarray, facets: np.ndarray,
+                        margin: float = OUT_MARGIN, cross_maps: np.ndarray = None
+                        ) -> np.ndarray:
+    r"""
+    Decide, for many cones C, whether C and the cone K meet only at the origin.
+
+    Parameters
+    ----------
+    rays : numpy.ndarray
+        ``(m, 4, 3)`` generators :math:`c_i` of each cone C.
+    generators : numpy.ndarray
+        ``(g, 3)`` unit generators :math:`s_j` of the closed cone K.
+    facets : numpy.ndarray
+        ``(f, 3)`` unit facet normals of K (``K = {x : F x >= 0}``).
+    margin : float
+        Required :math:`-\hat{h} \cdot \hat{c}_i` of the separating normal.
+    cross_maps : numpy.ndarray, optional
+        ``(3, 3 g)`` matrix with :math:`c\,X = (c \times s_1, ..., c \times s_g)`
+        (computed from ``generators`` when omitted).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(m,)`` bool, True when a separating normal h was found with
+
+        .. math::
+
+            \hat{h} \cdot \hat{c}_i < -\text{margin}\ \forall i, \qquad
+            \hat{h} \cdot s_j \ge -10^{-9}\ \forall j,
+
+        so :math:`C \cap K = \{0\}`.
+
+    Notes
+    -----
+    By Motzkin's transposition theorem :math:`C \cap K = \{0\}` exactly when
+    some h has :math:`h \cdot c_i < 0` for all i and :math:`h \cdot s_j \ge 0` for
+    all j.  The closure of that set of normals is the polyhedral cone
+    :math:`D = \{h : h \cdot c_i \le 0,\ h \cdot s_j \ge 0\}`, pointed when
+    the :math:`c_i, s_j` span :math:`\mathbb{R}^3`.  Its extreme rays have two
+    independent active constraints, so they are among the candidates of the
+    3-D separating-axis theorem for two polyhedral cones:
+
+    * :math:`\pm\, c_i \times c_k` (facet normals of C),
+    * the facet normals of K (which are :math:`\pm\, s_j \times s_l`),
+    * :math:`\pm\, c_i \times s_j` (an edge of C with an extreme ray of K).
+
+    D is the cone of the candidates that satisfy its inequalities, and if a
+    strict separator exists it is a nonnegative combination of them in which,
+    for each i, some term has :math:`h \cdot c_i < 0`; then the *sum* of all
+    the feasible unit candidates is strict as well.  So the test sums the
+    feasible candidates (each with the sign that makes it feasible) and checks
+    the sum; this also finds the separators that no single candidate gives (a
+    facet normal of C is orthogonal to two of its generators).  Any vector
+    that passes the final check separates, however it was found, so the
+    test never reports a false *out*; it is exact up to the tolerances
+    :data:`OUT_MARGIN` and 1e-12 (dot products of unit vectors).  When no
+    separator is found the piece is simply not *out*.
+
+    """
+    m = rays.shape[0]
+    g = generators.shape[0]
+    if m == 0 or g == 0:
+        return np.zeros(m, dtype=bool)
+    if cross_maps is None:
+        cross_maps = np.concatenate([_cross(np.eye(3), s) for s in generators], axis=1)
+    cu = rays / np.linalg.norm(rays, axis=-1, keepdims=True)            # (m, 4, 3)
+    cc = _cross(cu[:, _PAIR_I], cu[:, _PAIR_J])                        # (m, 6, 3)
+    cs = (cu @ cross_maps).reshape(m, 4 * g, 3)                        # (m, 4 g, 3)
+    cand = np.concatenate([cc, cs, np.broadcast_to(facets, (m,) + facets.shape)], axis=1)
+    norm = np.sqrt(np.einsum('mqd,mqd->mq', cand, cand))
+    cand = cand / np.maximum(norm, 1e-300)[..., None]
+    # Constraints of D as v . h <= 0: v = c_i and v = -s_j.
+    cons = np.concatenate([cu, -np.broadcast_to(generators, (m, g, 3))], axis=1)
+    cons_t = cons.transpose(0, 2, 1)                                   # (m, 3, 4 + g)
+    dots = cand @ cons_t                                               # (m, q, 4 + g)
+    plus = dots.max(axis=2) <= _DOT_TOL
+    minus = dots.min(axis=2) >= -_DOT_TOL
+    weight = (plus.astype(float) - minus.astype(float)) * (norm > 1e-12)
+    h = (weight[:, None, :] @ cand)[:, 0, :]                           # (m, 3)
+    size = np.linalg.norm(h, axis=1)
+    check = (h[:, None, :] @ cons_t)[:, 0, :] / np.maximum(size, 1e-300)[:, None]
+    return ((size > 1e-12) & np.all(check[:, :4] < -margin, axis=1)
+            & np.all(check[:, 4:] <= 1e-9, axis=1))
+
+
+def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
+              cone: TargetCone) -> np.ndarray:
+    """Status codes (in / out / undecided) of pieces with cones ``rays (k, 4, 3)``."""
+    status = np.full(rays.shape[0], _UNDECIDED, dtype=int)
+    if cone.empty:
+        status[valid] = _OUT
+        return status
+    idx = np.flatnonzero(valid)
+    if not len(idx):
+        return status
+    t_min, t_max = target.ray_intervals(rays[idx])
+    meets = np.all(t_min <= t_max, axis=1)
+    status[idx[meets]] = _IN
+    if not cone.whole:
+        rest = idx[~meets]
+        out = separated_from_cone(rays[rest], cone.generators, cone.facets,
+                                  cross_maps=cone.cross_maps)
+        if len(cone.blocking):
+            unit = rays[rest] / np.linalg.norm(rays[rest], axis=-1, keepdims=True)
+            blocked = np.all(unit @ cone.blocking.T <= _DOT_TOL, axis=1).any(axis=1)
+            out |= blocked
+        status[rest[out]] = _OUT
+    return status

@@ -1,0 +1,211 @@
+"""
+The push-region search (paper §5): classify pieces level by level, split the undecided.
+
+:func:`compute_push_region` starts from scratch or re-certifies a previous subdivision
+(warm start). See doc/theory.md (push_region).
+"""
+
+import math
+import time
+from typing import Optional
+
+import numpy as np
+import numpy.typing as npt
+
+from seating_planner.errors import InvalidInputError
+from seating_planner.geometry import bezier_split, Boundary, pose_matrix
+from seating_planner.polyhedra import ImpulseSet
+from seating_planner.push_region.cones import (
+    _classify, _IN, _OUT, _PARTIAL, _UNDECIDED, STATUSES, target_cone, TargetCone)
+from seating_planner.push_region.pieces import (
+    _piece_levels, _rotate_rays, PushRegionResult, RegionPiece, RegionTree)
+from seating_planner.validation import as_friction
+
+
+#: Deepest subdivision level (the parameter width is then 2^-60).
+MAX_LEVEL = 60
+
+
+def _check_inputs(boundary: Boundary, target: ImpulseSet, pusher_friction: float) -> None:
+    if not isinstance(boundary, Boundary):
+        raise InvalidInputError('expected a Boundary', field='part.boundary')
+    if not isinstance(target, ImpulseSet):
+        raise InvalidInputError('expected an ImpulseSet', field='target')
+    as_friction(pusher_friction, 'pusher.friction')
+
+
+def _final_status(rays: np.ndarray, valid: np.ndarray, length: np.ndarray,
+                  target: ImpulseSet, cone: TargetCone, res: float) -> np.ndarray:
+    """Classify pieces (fixture-frame cone ``rays``): in / out / partial (short) / undecided."""
+    status = _classify(rays, valid, target, cone)
+    status[(status == _UNDECIDED) & (length < res)] = _PARTIAL
+    return status
+
+
+def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet,
+                        pusher_friction: float, resolution: float,
+                        max_pieces: int = 1_000_000,
+                        deadline: Optional[float] = None,
+                        warm_start: Optional[PushRegionResult] = None,
+                        cone: Optional[TargetCone] = None) -> PushRegionResult:
+    r"""
+    Classify the boundary into pushing-region pieces by recursive subdivision (§5).
+
+    Every level is classified in one batch (see the module docstring); the
+    undecided pieces of one level are split at their parameter midpoint by de
+    Casteljau's algorithm (:func:`seating_planner.geometry.bezier_split` applied
+    to the piece's own control points, which keeps their original
+    ``(segment, tau0, tau1)``).  Arc lengths are 16-point Gauss-Legendre
+    quadratures on each piece (:func:`seating_planner.geometry.gauss_arc_lengths`, exact
+    for straight segments).  Pieces are
+    split and their cones built in the part frame; the cones are then rotated
+    to the fixture frame (:func:`_rotate_rays`).  The part-frame pieces do
+    not depend on the pose or the target: they are kept per boundary and
+    pusher friction for the levels of up to :data:`MAX_CACHED_LEVEL_PIECES`
+    pieces (:class:`_PieceLevels`), and a search only gathers and classifies.
+
+    Warm start: the subdivision is a function of the status of each visited
+    piece alone (a piece is visited exactly when all its ancestors were
+    undecided).  So when ``warm_start`` holds the tree of an earlier call with
+    the same boundary, friction, resolution and ``max_pieces``, all its
+    visited pieces are classified again at this pose and target in *one*
+    batch; if every split piece is still undecided and every leaf has its
+    old status, the subdivision from scratch would visit the same pieces and
+    return the same partition, which is returned (``warm_started`` set)
+    without the level-by-level loop.  Otherwise the subdivision runs from
+    scratch.  The result is the same either way; only the time differs.
+
+    Parameters
+    ----------
+    boundary : Boundary
+        Part boundary (part frame, origin at the centre of mass).
+    pose : array_like
+        ``(3,)`` current pose ``(x, y, theta)`` of the part in the fixture frame.
+    target : ImpulseSet
+        The impulses that count as success (the seating set, or the stable
+        seating set), 3-D ``(fx, fy, moment about the COM)``.
+    pusher_friction : float
+        Coulomb friction between pusher and part (>= 0); the push direction is
+        anywhere within :math:`\arctan\mu` of the inward normal.
+    resolution : float
+        Undecided pieces shorter than this arc length [m] are not split further.
+    max_pieces : int
+        Bound on the number of pieces of one level: when splitting would exceed
+        it, the undecided pieces are reported partial.
+    deadline : float, optional
+        A :func:`time.perf_counter` time: when the next level (at most twice
+        the pieces of the last one) is predicted to end after it, the
+        undecided pieces are reported partial and ``budget_reached`` is set.
+    warm_start : PushRegionResult, optional
+        An earlier result (typically of the previous pose) to re-certify first.
+    cone : TargetCone, optional
+        ``target_cone(target)``, when the caller has it already.
+
+    Returns
+    -------
+    PushRegionResult
+
+    Raises
+    ------
+    InvalidInputError
+        Bad resolution, friction, target dimension, pose.
+
+    """
+    start = time.perf_counter()
+    _check_inputs(boundary, target, pusher_friction)
+    try:
+        res = float(resolution)
+    except (TypeError, ValueError):
+        raise InvalidInputError('must be a number', field='push_region.resolution') from None
+    if not math.isfinite(res) or res <= 0:
+        raise InvalidInputError(f'must be finite and > 0, got {res}',
+                                field='push_region.resolution')
+    if int(max_pieces) < 1:
+        raise InvalidInputError('must be >= 1', field='max_pieces')
+    rot, _ = pose_matrix(pose)
+    cos, sin = float(rot[0, 0]), float(rot[1, 0])
+    if cone is None:
+        cone = target_cone(target)
+    key = (boundary, float(pusher_friction), res, int(max_pieces))
+    tree = None if warm_start is None else warm_start.tree
+    if tree is not None and tree.key == key:
+        status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
+                               target, cone, res)
+        if np.array_equal(status, tree.status):
+            return PushRegionResult(
+                pieces=warm_start.pieces, cone_tests=warm_start.cone_tests,
+                levels=warm_start.levels, elapsed=time.perf_counter() - start,
+                in_length=warm_start.in_length, out_length=warm_start.out_length,
+                partial_length=warm_start.partial_length, warm_started=True, tree=tree)
+    levels = _piece_levels(boundary, float(pusher_friction))
+    n = boundary.n_segments
+    body = boundary.bezier()                 # part frame, from the COM
+    index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
+    seg = np.arange(n)
+    t0 = np.zeros(n)
+    t1 = np.ones(n)
+    leaves = []
+    visited = []                             # (ctrl, rays, valid, length, status) per level
+    tests = 0
+    level = 0
+    budget_reached = cut_short = False
+    level_start = time.perf_counter()
+    while True:
+        tests += seg.size
+        cached = levels.level(level)
+        if cached is not None:
+            body, rays, valid, length = (x[index] for x in cached)
+        else:
+            rays, valid, length = levels.pieces(body)
+        status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone, res)
+        split = status == _UNDECIDED
+        level += 1
+        now = time.perf_counter()
+        out_of_time = deadline is not None and np.any(split) and \
+            now + 2.0 * (now - level_start) > deadline
+        level_start = now
+        if level >= MAX_LEVEL or out_of_time or \
+                2 * int(np.count_nonzero(split)) > int(max_pieces):
+            budget_reached = bool(out_of_time)
+            cut_short = bool(np.any(split))
+            status[split] = _PARTIAL
+            split[:] = False
+        done = ~split
+        visited.append((body, rays, valid, length, status.copy()))
+        leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
+        if not np.any(split):
+            break
+        if levels.level(level) is None:      # beyond the cached levels: split here
+            left, right = bezier_split(body[split], 0.5)
+            body = np.concatenate([left, right])
+        else:                                # (all deeper levels are beyond them too)
+            index = np.concatenate([2 * index[split], 2 * index[split] + 1])
+        s, a, b = seg[split], t0[split], t1[split]
+        mid = 0.5 * (a + b)
+        seg = np.concatenate([s, s])
+        t0 = np.concatenate([a, mid])
+        t1 = np.concatenate([mid, b])
+    l_seg, l_t0, l_t1, l_st, l_len = (np.concatenate(x) for x in zip(*leaves))
+    order = np.lexsort((l_t0, l_seg))
+    l_seg, l_t0, l_t1, l_st, l_len = (x[order] for x in (l_seg, l_t0, l_t1, l_st, l_len))
+    first = np.ones(len(l_seg), dtype=bool)
+    first[1:] = (l_seg[1:] != l_seg[:-1]) | (l_st[1:] != l_st[:-1])
+    begin = np.flatnonzero(first)
+    end = np.concatenate([begin[1:], [len(l_seg)]]) - 1
+    m_seg, m_t0, m_t1, m_st = l_seg[begin], l_t0[begin], l_t1[end], l_st[begin]
+    m_len = np.add.reduceat(l_len, begin)
+    pieces = tuple(RegionPiece(int(s), float(a), float(b), STATUSES[int(c)], float(ell))
+                   for s, a, b, c, ell in zip(m_seg, m_t0, m_t1, m_st, m_len))
+    totals = [float(np.sum(m_len[m_st == code])) for code in (_IN, _OUT, _PARTIAL)]
+    if not cut_short:
+        ctrl, rays, valid, lengths, codes = (np.concatenate(x) for x in zip(*visited))
+        for arr in (ctrl, rays, valid, lengths, codes):
+            arr.setflags(write=False)
+        tree = RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths,
+                          status=codes)
+    else:
+        tree = None
+    return PushRegionResult(pieces=pieces, cone_tests=tests, levels=level,
+                            elapsed=time.perf_counter() - start, in_length=totals[0],
+                            out_length=totals[1], partial_length=totals[2],
+                            budget_reached=budget_reached, tree=tree)
