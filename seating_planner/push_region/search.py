@@ -2,12 +2,13 @@
 The push-region search (paper §5): classify pieces level by level, split the undecided.
 
 :func:`compute_push_region` starts from scratch or re-certifies a previous subdivision
-(warm start). See doc/theory.md (push_region).
+(warm start); its steps are the functions after it. See doc/theory.md (push_region).
 """
 
+from dataclasses import dataclass, field
 import math
 import time
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -113,6 +114,27 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     """
     start = time.perf_counter()
     _check_inputs(boundary, target, pusher_friction)
+    res = _checked_resolution(resolution, max_pieces)
+    rot, _ = pose_matrix(pose)
+    cos, sin = float(rot[0, 0]), float(rot[1, 0])
+    if cone is None:
+        cone = target_cone(target)
+    key = (boundary, float(pusher_friction), res, int(max_pieces))
+    again = _recertified(warm_start, key, cos, sin, target, cone, res, start)
+    if again is not None:
+        return again
+    search = _subdivide(boundary, float(pusher_friction), cos, sin, target, cone, res,
+                        int(max_pieces), deadline)
+    pieces, totals = _merged_pieces(search.leaves)
+    tree = None if search.cut_short else _region_tree(key, search.visited)
+    return PushRegionResult(pieces=pieces, cone_tests=search.tests, levels=search.levels,
+                            elapsed=time.perf_counter() - start, in_length=totals[0],
+                            out_length=totals[1], partial_length=totals[2],
+                            budget_reached=search.budget_reached, tree=tree)
+
+
+def _checked_resolution(resolution, max_pieces) -> float:
+    """Return the resolution as a float; refuse a bad resolution or ``max_pieces``."""
     try:
         res = float(resolution)
     except (TypeError, ValueError):
@@ -122,36 +144,55 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
                                 field='push_region.resolution')
     if int(max_pieces) < 1:
         raise InvalidInputError('must be >= 1', field='max_pieces')
-    rot, _ = pose_matrix(pose)
-    cos, sin = float(rot[0, 0]), float(rot[1, 0])
-    if cone is None:
-        cone = target_cone(target)
-    key = (boundary, float(pusher_friction), res, int(max_pieces))
+    return res
+
+
+def _recertified(warm_start: Optional[PushRegionResult], key: tuple, cos: float, sin: float,
+                 target: ImpulseSet, cone: TargetCone, res: float,
+                 start: float) -> Optional[PushRegionResult]:
+    """Return ``warm_start`` re-certified at this pose in one batch, or None (search again)."""
     tree = None if warm_start is None else warm_start.tree
-    if tree is not None and tree.key == key:
-        status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
-                               target, cone, res)
-        if np.array_equal(status, tree.status):
-            return PushRegionResult(
-                pieces=warm_start.pieces, cone_tests=warm_start.cone_tests,
-                levels=warm_start.levels, elapsed=time.perf_counter() - start,
-                in_length=warm_start.in_length, out_length=warm_start.out_length,
-                partial_length=warm_start.partial_length, warm_started=True, tree=tree)
-    levels = _piece_levels(boundary, float(pusher_friction))
+    if tree is None or tree.key != key:
+        return None
+    status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
+                           target, cone, res)
+    if not np.array_equal(status, tree.status):
+        return None
+    return PushRegionResult(
+        pieces=warm_start.pieces, cone_tests=warm_start.cone_tests,
+        levels=warm_start.levels, elapsed=time.perf_counter() - start,
+        in_length=warm_start.in_length, out_length=warm_start.out_length,
+        partial_length=warm_start.partial_length, warm_started=True, tree=tree)
+
+
+@dataclass
+class _Search:
+    """What :func:`_subdivide` found: leaves and visited pieces per level, and counters."""
+
+    leaves: list = field(default_factory=list)    # (seg, tau0, tau1, status, length) per level
+    visited: list = field(default_factory=list)   # (ctrl, rays, valid, length, status) per level
+    tests: int = 0
+    levels: int = 0
+    budget_reached: bool = False
+    cut_short: bool = False
+
+
+def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: float,
+               target: ImpulseSet, cone: TargetCone, res: float, max_pieces: int,
+               deadline: Optional[float]) -> _Search:
+    """Classify level by level from the whole segments, splitting the undecided pieces."""
+    levels = _piece_levels(boundary, pusher_friction)
     n = boundary.n_segments
     body = boundary.bezier()                 # part frame, from the COM
     index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
     seg = np.arange(n)
     t0 = np.zeros(n)
     t1 = np.ones(n)
-    leaves = []
-    visited = []                             # (ctrl, rays, valid, length, status) per level
-    tests = 0
+    found = _Search()
     level = 0
-    budget_reached = cut_short = False
     level_start = time.perf_counter()
     while True:
-        tests += seg.size
+        found.tests += seg.size
         cached = levels.level(level)
         if cached is not None:
             body, rays, valid, length = (x[index] for x in cached)
@@ -165,14 +206,14 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
             now + 2.0 * (now - level_start) > deadline
         level_start = now
         if level >= MAX_LEVEL or out_of_time or \
-                2 * int(np.count_nonzero(split)) > int(max_pieces):
-            budget_reached = bool(out_of_time)
-            cut_short = bool(np.any(split))
+                2 * int(np.count_nonzero(split)) > max_pieces:
+            found.budget_reached = bool(out_of_time)
+            found.cut_short = bool(np.any(split))
             status[split] = _PARTIAL
             split[:] = False
         done = ~split
-        visited.append((body, rays, valid, length, status.copy()))
-        leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
+        found.visited.append((body, rays, valid, length, status.copy()))
+        found.leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
         if not np.any(split):
             break
         if levels.level(level) is None:      # beyond the cached levels: split here
@@ -185,6 +226,12 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
         seg = np.concatenate([s, s])
         t0 = np.concatenate([a, mid])
         t1 = np.concatenate([mid, b])
+    found.levels = level
+    return found
+
+
+def _merged_pieces(leaves: list) -> Tuple[Tuple[RegionPiece, ...], list]:
+    """Return the leaves as region pieces, neighbours of one status merged, and the totals."""
     l_seg, l_t0, l_t1, l_st, l_len = (np.concatenate(x) for x in zip(*leaves))
     order = np.lexsort((l_t0, l_seg))
     l_seg, l_t0, l_t1, l_st, l_len = (x[order] for x in (l_seg, l_t0, l_t1, l_st, l_len))
@@ -197,15 +244,12 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     pieces = tuple(RegionPiece(int(s), float(a), float(b), STATUSES[int(c)], float(ell))
                    for s, a, b, c, ell in zip(m_seg, m_t0, m_t1, m_st, m_len))
     totals = [float(np.sum(m_len[m_st == code])) for code in (_IN, _OUT, _PARTIAL)]
-    if not cut_short:
-        ctrl, rays, valid, lengths, codes = (np.concatenate(x) for x in zip(*visited))
-        for arr in (ctrl, rays, valid, lengths, codes):
-            arr.setflags(write=False)
-        tree = RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths,
-                          status=codes)
-    else:
-        tree = None
-    return PushRegionResult(pieces=pieces, cone_tests=tests, levels=level,
-                            elapsed=time.perf_counter() - start, in_length=totals[0],
-                            out_length=totals[1], partial_length=totals[2],
-                            budget_reached=budget_reached, tree=tree)
+    return pieces, totals
+
+
+def _region_tree(key: tuple, visited: list) -> RegionTree:
+    """Return the visited pieces of every level as a read-only tree for a later warm start."""
+    ctrl, rays, valid, lengths, codes = (np.concatenate(x) for x in zip(*visited))
+    for arr in (ctrl, rays, valid, lengths, codes):
+        arr.setflags(write=False)
+    return RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths, status=codes)
