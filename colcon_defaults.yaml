@@ -1,4 +1,5 @@
-# colcon reads this file from the directory it runs in (colcon-defaults >= 0.2.7).
+# colcon reads this file from the directory it runs in (colcon-defaults, pinned in
+# requirements-colcon.txt, merges it over ~/.colcon/defaults.yaml).
 # The repository root is itself a package, and colcon does not descend into a
 # package folder, so name the interfaces package beside it for every verb.
 build:
