@@ -16,6 +16,7 @@ from seating_planner.geometry.bezier import (
     bezier_arc_lengths, bezier_derivative_ctrl, bezier_eval, RELATIVE_TOLERANCE)
 from seating_planner.geometry.frames import cross2
 from seating_planner.geometry.raycast import _cast
+from seating_planner.validation import MAX_MAGNITUDE
 
 #: Boundary kinds and the polynomial degree of their segments.
 KIND_DEGREES = {'polygon': 1, 'bspline': 3}
@@ -25,8 +26,8 @@ KIND_DEGREES = {'polygon': 1, 'bspline': 3}
 BSPLINE_CHECK_SAMPLES = 64
 
 #: Largest accepted boundary coordinate [m]: far beyond any part, and small enough that
-#: squared lengths and areas stay finite (1e300 overflows them).
-MAX_COORDINATE = 1e6
+#: squared lengths and areas stay finite (1e300 overflows them); the library-wide limit.
+MAX_COORDINATE = MAX_MAGNITUDE
 
 
 # Segment intersection (for the simplicity check)
