@@ -96,6 +96,7 @@ def test_simulated_pushes_seat_in_the_multistep_simulator_and_come_first():
                                time_budget=None)
     scenario = scenario_from_dict(data)
     result = Planner().plan(scenario)
+    assert not result.time_budget_reached
     labels = [p.simulated for p in result.push_points]
     assert 'seats' in labels
     assert labels == sorted(labels, key=lambda s: s != 'seats')   # seats first

@@ -305,6 +305,7 @@ def _lp_margin(rays, gens):
     return -res.fun
 
 
+@pytest.mark.slow
 @settings(derandomize=True, deadline=None, max_examples=300,
           suppress_health_check=[HealthCheck.filter_too_much])
 @given(cone_pairs())
@@ -518,7 +519,7 @@ def test_a_subdivision_cut_short_by_max_pieces_is_never_reused():
 
 @pytest.mark.parametrize('cap', [1, 16, 64])
 def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatch):
-    import seating_planner.push_region as pr
+    import seating_planner.push_region.pieces as pr    # where the piece cache lives
     problem, result = scenario('egg')
     part = problem.part
 

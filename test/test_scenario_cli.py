@@ -175,6 +175,7 @@ def test_cli_missing_file_exits_2(tmp_path):
     assert 'cannot read' in proc.stderr and 'Traceback' not in proc.stderr
 
 
+@pytest.mark.slow
 def test_verify_reports_both_simulations_and_writes_an_animation(tmp_path, capsys):
     gif = tmp_path / 'motion.gif'
     code = main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '1', '--substeps', '40',
@@ -241,3 +242,14 @@ def test_cli_plans_a_seated_part_whose_seating_set_is_the_whole_space(tmp_path, 
     assert doc['min_effort_impulse'] == [0.0, 0.0, 0.0] and doc['min_effort_cost'] == 0.0
     assert main(['plan', str(path)]) == 0
     assert 'seating set with 0 facets' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize('name, size', [('curved_bspline.yaml', (1100, 1000)),
+                                        ('paper_example1.yaml', (1100, 500))])
+def test_plot_writes_a_png_of_the_documented_layout(tmp_path, name, size):
+    """``--plot`` writes the README picture: two rows for a body, one row for a point."""
+    from matplotlib import image
+    out = tmp_path / 'plan.png'
+    assert main(['plan', str(SCENARIOS / name), '--plot', str(out)]) == 0
+    height, width = image.imread(out).shape[:2]
+    assert (width, height) == size
