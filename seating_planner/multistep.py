@@ -52,6 +52,9 @@ BACKOFF = 1e-2
 #: Wrench profiles of :func:`simulate_multistep`.
 PROFILES = ('constant', 'impulse')
 
+#: Contact normals of :func:`simulate_multistep`: the fixel's, or the part surface's.
+CONTACT_NORMALS = ('fixel', 'surface')
+
 
 @dataclass(frozen=True)
 class FixelState:
@@ -69,12 +72,27 @@ class FixelState:
         where the ray misses).
     hit : numpy.ndarray
         ``(k,)`` bool: the fixel's ray meets the part.
+    surface_normals : numpy.ndarray or None
+        ``(k, 2)`` the part's unit inward surface normal at each contact point,
+        fixture frame (NaN where the ray misses); None when not computed.
 
     """
 
     gaps: np.ndarray
     r: np.ndarray
     hit: np.ndarray
+    surface_normals: Optional[np.ndarray] = None
+
+
+def _surface_normals(boundary, pose: np.ndarray, segments: np.ndarray, taus: np.ndarray,
+                     hit: np.ndarray) -> np.ndarray:
+    """Return the inward surface normals at (segment, tau), fixture frame; NaN where not hit."""
+    out = np.full((len(hit), 2), np.nan)
+    if np.any(hit):
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        rot = np.array([[c, -s], [s, c]])
+        out[hit] = boundary.inward_normal(segments[hit].astype(int), taus[hit]) @ rot.T
+    return out
 
 
 def fixel_state(boundary, pose, fixels: Sequence[Fixel]) -> FixelState:
@@ -105,6 +123,7 @@ def fixel_state(boundary, pose, fixels: Sequence[Fixel]) -> FixelState:
     Returns
     -------
     FixelState
+        With the part's surface normals at the contact points.
 
     """
     positions = np.array([f.position for f in fixels], dtype=float).reshape(-1, 2)
@@ -121,18 +140,20 @@ def fixel_state(boundary, pose, fixels: Sequence[Fixel]) -> FixelState:
         r = np.array(geo.r)
         hit = np.ones(k, dtype=bool)
         suspect = gaps < 0.0
-        if not np.any(suspect):
-            return FixelState(gaps=gaps, r=r, hit=hit)
-        inside = to_part(pose, positions[suspect])
-        if all(boundary.contains(p) for p in inside):
-            return FixelState(gaps=gaps, r=r, hit=hit)
+        if not np.any(suspect) or all(
+                boundary.contains(p) for p in to_part(pose, positions[suspect])):
+            return FixelState(gaps=gaps, r=r, hit=hit, surface_normals=_surface_normals(
+                boundary, pose, geo.segments, geo.taus, hit))
     gaps = np.full(k, np.nan)
     r = np.full((k, 2), np.nan)
     hit = np.zeros(k, dtype=bool)
+    segments = np.zeros(k, dtype=int)
+    taus = np.zeros(k)
     for i in range(k):
         try:
             geo = fixel_contacts(boundary, pose, positions[i:i + 1], normals[i:i + 1])
             gaps[i], r[i], hit[i] = geo.gaps[0], geo.r[0], True
+            segments[i], taus[i] = geo.segments[0], geo.taus[0]
             continue
         except GeometryError:
             pass
@@ -143,7 +164,9 @@ def fixel_state(boundary, pose, fixels: Sequence[Fixel]) -> FixelState:
         if back is None:
             continue
         gaps[i], r[i], hit[i] = -back.distance, back.point - pose[:2], True
-    return FixelState(gaps=gaps, r=r, hit=hit)
+        segments[i], taus[i] = back.segment, back.tau
+    return FixelState(gaps=gaps, r=r, hit=hit,
+                      surface_normals=_surface_normals(boundary, pose, segments, taus, hit))
 
 
 def lcp_matrices(mass_matrix: np.ndarray, points: np.ndarray, normals: np.ndarray,
@@ -324,7 +347,8 @@ def _solve_step(B: np.ndarray, b: np.ndarray) -> Tuple[np.ndarray, bool]:
 
 def simulate_multistep(part: Part, fixels: Sequence[Fixel], p_ext, h: float,
                        n_substeps: int, tol: Optional[float] = None,
-                       profile: str = 'constant') -> MultiStepResult:
+                       profile: str = 'constant',
+                       contact_normal: str = 'fixel') -> MultiStepResult:
     r"""
     Simulate the step of length h as N Stewart–Trinkle sub-steps with recomputed contacts.
 
@@ -364,6 +388,13 @@ def simulate_multistep(part: Part, fixels: Sequence[Fixel], p_ext, h: float,
         ``1e-4 * part.boundary.scale``.
     profile : str
         ``'constant'`` or ``'impulse'`` (see the module docstring).
+    contact_normal : str
+        ``'fixel'`` (the paper's model: each contact's normal is its fixel's)
+        or ``'surface'``: the part's inward surface normal :math:`\hat s_i` at
+        the contact point, as a rigid-body engine takes it for a small sphere
+        touching the part (MuJoCo); the gap is then the distance of the fixel
+        from the tangent plane there, :math:`\Psi_i\, \hat n_i \cdot \hat s_i`
+        with :math:`\Psi_i` the gap along the fixel's ray, exact for a flat face.
 
     Returns
     -------
@@ -388,6 +419,10 @@ def simulate_multistep(part: Part, fixels: Sequence[Fixel], p_ext, h: float,
     if profile not in PROFILES:
         raise InvalidInputError(f'must be one of {", ".join(PROFILES)}, got {profile!r}',
                                 field='profile')
+    if contact_normal not in CONTACT_NORMALS:
+        raise InvalidInputError(f'must be one of {", ".join(CONTACT_NORMALS)}, got '
+                                f'{contact_normal!r}', field='contact_normal')
+    surface = contact_normal == 'surface'
     tol = seating_tolerance(part, tol)
     dt = h / n_substeps
     mass = part.mass_matrix
@@ -407,8 +442,13 @@ def simulate_multistep(part: Part, fixels: Sequence[Fixel], p_ext, h: float,
         active = np.flatnonzero(state.hit)
         nc = len(active)
         if nc:
-            B, b, w_n, w_f = lcp_matrices(mass, state.r[active], normals[active], mu[active],
-                                          state.gaps[active], nu, dt, p_j)
+            n_c, psi = normals[active], state.gaps[active]
+            if surface:
+                s_c = state.surface_normals[active]
+                psi = psi * np.sum(n_c * s_c, axis=1)
+                n_c = s_c
+            B, b, w_n, w_f = lcp_matrices(mass, state.r[active], n_c, mu[active],
+                                          psi, nu, dt, p_j)
             z, fell_back = _solve_step(B, b)
             fallbacks += int(fell_back)
             p_n, p_f = z[:nc], z[nc:3 * nc]

@@ -189,3 +189,52 @@ def test_pymunk_handles_non_convex_and_bspline_parts():
     result = simulate_pymunk(part, far, (0.0, 0.0, 0.0), 0.1, steps=10)
     np.testing.assert_allclose(result.pose, [0.0, 0.0, 0.0], atol=1e-12)
     assert not result.seated and np.all(result.gaps > 1.5)
+
+
+def _tilted_square_on_one_fixel(theta: float):
+    """Return a 2 x 2 square turned by theta, its bottom face on a fixel below the COM."""
+    boundary = Boundary('polygon', [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    part = Part(mass=1.0, inertia=1.0, pose=(0.0, 0.0, theta), boundary=boundary)
+    fixel = Fixel((0.0, -1.0 / np.cos(theta) - 1e-9), (0.0, 1.0), 0.0)
+    return part, fixel
+
+
+def test_surface_normal_lets_a_tilted_face_slide_off_the_fixel():
+    """
+    Frictionless, pushed down through the COM on a face tilted by theta.
+
+    With the fixel's normal (+y, through the COM) the contact force cancels the
+    push and the part stays at rest.  With the face's normal s = (-sin, cos)
+    the contact force N s, r = (0, -1/cos) from the COM, and the contact's
+    normal acceleration held at zero give (m = I = 1, push F = 1)
+    N = cos / (1 + sin^2 / cos^2), a = (-N sin, N cos - 1), alpha = -N sin / cos:
+    the part starts sliding down the face and turning.
+    """
+    theta, duration, steps = 0.1, 0.02, 40
+    part, fixel = _tilted_square_on_one_fixel(theta)
+    push = np.array([0.0, -1.0, 0.0]) * duration
+    held = simulate_multistep(part, [fixel], push, duration, steps, profile='constant')
+    np.testing.assert_allclose(held.velocities[-1], 0.0, atol=1e-9)
+    slid = simulate_multistep(part, [fixel], push, duration, steps, profile='constant',
+                              contact_normal='surface')
+    c, s = np.cos(theta), np.sin(theta)
+    n_force = c / (1.0 + s * s / (c * c))
+    accel = np.array([-n_force * s, n_force * c - 1.0, -n_force * s / c])
+    np.testing.assert_allclose(slid.velocities[-1], accel * duration, rtol=0.02, atol=1e-7)
+    assert slid.velocities[-1][0] < -1e-4
+
+
+def test_fixel_state_reports_the_surface_normal_at_the_contact():
+    """The tilted square's bottom face has the inward normal R(theta) (0, 1) = (-sin, cos)."""
+    for theta in (0.0, 0.1, -0.3):
+        part, fixel = _tilted_square_on_one_fixel(theta)
+        state = fixel_state(part.boundary, part.pose, [fixel])
+        np.testing.assert_allclose(state.surface_normals[0], (-np.sin(theta), np.cos(theta)),
+                                   atol=1e-12)
+
+
+def test_contact_normal_choice_is_checked():
+    part, fixel = _tilted_square_on_one_fixel(0.0)
+    with pytest.raises(InvalidInputError) as info:
+        simulate_multistep(part, [fixel], (0.0, -1.0, 0.0), 1.0, 2, contact_normal='sphere')
+    assert info.value.field == 'contact_normal'
