@@ -23,7 +23,7 @@ at the deadline and leave the remaining pushes unchecked.  Such a plan has
 
 from dataclasses import dataclass, field, replace
 import time
-from typing import Any, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 from seating_planner.model import build_model, DiscreteModel, Problem
@@ -57,14 +57,21 @@ class PlanResult:
         Wall time per stage [s] (``'seating_set'``, ``'min_effort'``,
         ``'push_region'``, ``'ranking'``, ``'total'``).
     status : str
-        ``'ok'``, or ``'no_push_region'`` when the part has a boundary but no
-        point of it can seat the part (the impulse sets are still valid).
+        ``'ok'``; ``'no_push_region'`` when the part has a boundary but no
+        point of it can seat the part (the impulse sets are still valid);
+        ``'no_robust_push'`` when verification ran and no push reached
+        ``success_lower >= 0.5`` (the pushes are still listed, best first).
     message : str
         One-line summary.
     time_budget_reached : bool
         The planning time budget ran out (module docstring): the push region
         may have partial pieces longer than the resolution, and some pushes
         may be unchecked.
+    verified : bool
+        The pushes were verified in time-resolved physics under uncertainty
+        (``scenario.verify.rollouts > 0``; :mod:`seating_planner.verified_plan`).
+    verification_cancelled : bool
+        ``should_stop`` returned True during verification: a partial result.
 
     """
 
@@ -77,6 +84,8 @@ class PlanResult:
     status: str = 'ok'
     message: str = ''
     time_budget_reached: bool = False
+    verified: bool = False
+    verification_cancelled: bool = False
 
 
 def _deadline_passed(deadline: Optional[float]) -> bool:
@@ -109,7 +118,8 @@ class Planner:
         self._min_effort = MinEffortSolver()
         self._last_region: Optional[PushRegionResult] = None
 
-    def plan(self, scenario: Scenario) -> PlanResult:
+    def plan(self, scenario: Scenario, progress: Optional[Callable[[Any], None]] = None,
+             should_stop: Optional[Callable[[], bool]] = None) -> PlanResult:
         """
         Plan ``scenario``.
 
@@ -117,6 +127,13 @@ class Planner:
         ----------
         scenario : Scenario
             A validated scenario.
+        progress : callable, optional
+            With verification (``scenario.verify.rollouts > 0``), called with a
+            :class:`seating_planner.verification.VerifyProgress` after every
+            batch of rollouts, in the calling thread.
+        should_stop : callable, optional
+            Polled between batches of rollouts; True stops the verification at
+            once and returns the partial result (``verification_cancelled``).
 
         Returns
         -------
@@ -144,6 +161,8 @@ class Planner:
         region, points = None, ()
         part = problem.part
         status = 'ok'
+        verified = cancelled = False
+        verify_note = ''
         message = (f'seating set with {len(seating.seating_set.A)} facets; least-effort '
                    f'impulse cost {effort.cost:.4g}')
         if part.boundary is not None and part.kind == 'body':
@@ -182,6 +201,26 @@ class Planner:
                     reached |= any(p.simulated == 'unchecked' for p in done)
                     points = tuple(sorted(done, key=lambda p: p.simulated != 'seats'))
                 timings['simulation'] = time.perf_counter() - t_sim
+            if scenario.verify.rollouts > 0 and not _deadline_passed(deadline):
+                verified = True
+                t_verify = time.perf_counter()
+                from seating_planner.verified_plan import verify_plan
+                fixels = scenario.fixels or fixels_from_problem(problem)
+                outcome = verify_plan(scenario, points, fixels, progress=progress,
+                                      should_stop=should_stop, deadline=deadline)
+                points = outcome.points[:config.max_push_points]
+                cancelled = outcome.cancelled
+                reached |= outcome.budget_reached
+                timings['verification'] = time.perf_counter() - t_verify
+                verify_note = (f'; verified {outcome.screened} of {outcome.candidates} '
+                               f'candidate pushes with {outcome.rollouts} MuJoCo rollouts '
+                               f'({scenario.execution.mode}, {scenario.verify.rollouts} per '
+                               f'push under uncertainty)')
+                if cancelled:
+                    verify_note += '; verification cancelled: partial result'
+            elif scenario.verify.rollouts > 0:
+                reached = True
+                verify_note = '; verification not run: the time budget ran out first'
             which = 'stable seating set' if config.require_stability else 'seating set'
             if region.in_length <= 0.0:
                 status = 'no_push_region'
@@ -192,6 +231,29 @@ class Planner:
                 message += (f'; push region {region.in_length:.3g} m in, '
                             f'{region.partial_length:.3g} m partial of '
                             f'{part.boundary.perimeter:.3g} m; {len(points)} ranked pushes')
+            message += verify_note
+            if verified:
+                best = points[0] if points else None
+                if best is None or not best.rollouts or \
+                        not best.success_lower >= ROBUST_LOWER:
+                    status = 'no_robust_push'
+                    if best is None or not best.rollouts:
+                        message += '; no push was verified'
+                    else:
+                        message += (f'; no robust push: the best seats in '
+                                    f'{best.success_rate:.0%} of {best.rollouts} rollouts '
+                                    f'(95 % lower bound {best.success_lower:.2f} < '
+                                    f'{ROBUST_LOWER:g}): {best.outcome}')
+                else:
+                    status = 'ok'       # a verified push seats, one-step region or not
+                    message += (f'; best push seats in {best.success_rate:.0%} of '
+                                f'{best.rollouts} rollouts (95 % lower bound '
+                                f'{best.success_lower:.2f}), hold '
+                                f'{np.linalg.norm(best.force):.3g} N for '
+                                f'{best.hold_time:.3g} s' if best.execution == 'hold' else
+                                f'; best push seats in {best.success_rate:.0%} of '
+                                f'{best.rollouts} rollouts (95 % lower bound '
+                                f'{best.success_lower:.2f})')
             if reached:
                 message += (f'; planning time budget of {budget:g} s reached: partial result '
                             f'(push region refined to {region.levels} levels, partial pieces may '
@@ -204,7 +266,8 @@ class Planner:
                     f'{k} {v * 1e3:.3f} ms' for k, v in timings.items()))
         return PlanResult(scenario=scenario, seating=seating, min_effort=effort,
                           push_region=region, push_points=tuple(points), timings=timings,
-                          status=status, message=message, time_budget_reached=reached)
+                          status=status, message=message, time_budget_reached=reached,
+                          verified=verified, verification_cancelled=cancelled)
 
 
 def check_certainty(problem: Problem, points: Sequence[PushPoint],
@@ -264,3 +327,8 @@ def check_certainty(problem: Problem, points: Sequence[PushPoint],
 def plan(scenario: Scenario, logger: Optional[Any] = None) -> PlanResult:
     """Plan one scenario with a fresh :class:`Planner`."""
     return Planner(logger).plan(scenario)
+
+
+#: ``status`` is ``'no_robust_push'`` when no verified push reaches this success_lower
+#: (the same value as :data:`seating_planner.verification.ROBUST_LOWER`, without the import).
+ROBUST_LOWER = 0.5

@@ -136,6 +136,26 @@ class PushPoint:
     simulated_impulse : numpy.ndarray
         ``(3,)`` the smallest tried impulse along the push that seats the part
         in the multi-step simulator; NaN when unchecked or when none does.
+    execution : str
+        ``'hold'`` or ``'strike'`` (scenario ``execution.mode``).
+    force : numpy.ndarray
+        ``(2,)`` held force, fixture frame [N] (hold; NaN for strike).  A held
+        push from rest is scale-free: k times the force seats the same way in
+        ``hold_time / sqrt(k)``.
+    hold_time : float
+        [s] in simulation the part was seated and at rest after this long
+        (the longest over the seated rollouts); NaN unverified.
+    success_rate, success_lower : float
+        Fraction of the verification rollouts that seat, and its 95 % Wilson
+        lower bound; NaN unverified.
+    rollouts : int
+        Rollouts run (0: unverified).
+    outcome : str
+        ``''`` unverified; ``'seated'`` when every rollout seated; otherwise the
+        most frequent failure (:func:`seating_planner.verification.describe_failure`).
+    source : str
+        ``'region'`` (one-step pushing region), ``'boundary'`` or ``'vertex'``
+        (:mod:`seating_planner.candidates`).
 
     """
 
@@ -155,6 +175,14 @@ class PushPoint:
     certain_max_impulse: float = math.nan
     simulated: str = 'unchecked'
     simulated_impulse: np.ndarray = field(default_factory=lambda: np.full(3, math.nan))
+    execution: str = 'hold'
+    force: np.ndarray = field(default_factory=lambda: np.full(2, math.nan))
+    hold_time: float = math.nan
+    success_rate: float = math.nan
+    success_lower: float = math.nan
+    rollouts: int = 0
+    outcome: str = ''
+    source: str = 'region'
 
 
 def score_push_point(angular_margin: npt.ArrayLike, magnitude_tolerance: npt.ArrayLike,

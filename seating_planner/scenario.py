@@ -19,7 +19,7 @@ from seating_planner.model import (
 import yaml
 
 TOP_KEYS = {'name', 'description', 'time_step', 'part', 'contacts', 'fixels', 'pusher',
-            'push_region'}
+            'push_region', 'execution', 'verify'}
 PART_KEYS = {'kind', 'mass', 'inertia', 'velocity', 'pose', 'boundary'}
 BOUNDARY_KEYS = {'kind', 'points'}
 CONTACT_KEYS = {'point', 'normal', 'gap', 'friction'}
@@ -27,6 +27,14 @@ FIXEL_KEYS = {'position', 'normal', 'friction'}
 PUSHER_KEYS = {'friction'}
 REGION_KEYS = {'resolution', 'max_push_points', 'require_stability', 'check_certainty',
                'simulate_substeps', 'time_budget'}
+EXECUTION_KEYS = {'mode', 'seat_tolerance'}
+VERIFY_KEYS = {'rollouts', 'pose_uncertainty', 'friction_uncertainty', 'candidates', 'seed'}
+#: Execution models of a push (see :class:`ExecutionConfig`).
+EXECUTION_MODES = ('hold', 'strike')
+#: Most rollouts per push accepted by ``verify.rollouts``.
+MAX_ROLLOUTS = 10000
+#: Most candidates accepted by ``verify.candidates``.
+MAX_VERIFY_CANDIDATES = 1000
 
 #: Largest accepted magnitude of a coordinate, gap or speed [m, m/s, rad/s]: far beyond any
 #: fixture, and small enough that the solvers' products stay finite (1e300 overflows them).
@@ -116,6 +124,98 @@ class PushRegionConfig:
                                         field=f'push_region.{name}')
 
 
+def _within(value: float, field: str, low: float, high: float) -> None:
+    if not low <= value <= high:
+        raise InvalidInputError(f'must be from {low:g} to {high:g}, got {value:g}', field=field)
+
+
+def _count(value: Any, field: str, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or \
+            not low <= value <= high:
+        raise InvalidInputError(f'must be an integer from {low} to {high}, got {value!r}',
+                                field=field)
+    return int(value)
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """
+    How a robot executes a push (section ``execution:``).
+
+    Parameters
+    ----------
+    mode : str
+        ``'hold'`` (default): a constant force at the push point along the
+        push direction, held until the part is seated and at rest;
+        ``'strike'``: the impulse at once, then the part coasts.
+    seat_tolerance : float
+        Gaps within this fraction of the part size count as seated (> 0, < 1).
+
+    """
+
+    mode: str = 'hold'
+    seat_tolerance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        """Validate the fields."""
+        if not isinstance(self.mode, str) or self.mode not in EXECUTION_MODES:
+            raise InvalidInputError(f'must be one of {", ".join(EXECUTION_MODES)}, got '
+                                    f'{self.mode!r}', field='execution.mode')
+        tol = as_scalar(self.seat_tolerance, 'execution.seat_tolerance', minimum=0.0,
+                        strict=True)
+        _within(tol, 'execution.seat_tolerance', 0.0, 0.5)
+        object.__setattr__(self, 'seat_tolerance', tol)
+
+
+@dataclass(frozen=True)
+class VerifyConfig:
+    """
+    Time-resolved verification of the pushes under uncertainty (section ``verify:``).
+
+    Parameters
+    ----------
+    rollouts : int
+        Rollouts per push, N (0: verification off, the default).
+    pose_uncertainty : tuple of float
+        +- uniform start-pose error (dx [m], dy [m], dtheta [rad]), each >= 0.
+    friction_uncertainty : float
+        +- relative uniform error of every fixel's friction, from 0 to 1.
+    candidates : int
+        Candidates verified with all N rollouts (the others are screened with a few).
+    seed : int
+        Seed of the perturbation draws: rollouts are deterministic for a seed.
+
+    """
+
+    rollouts: int = 0
+    pose_uncertainty: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    friction_uncertainty: float = 0.0
+    candidates: int = 10
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        """Validate the fields."""
+        object.__setattr__(self, 'rollouts', _count(
+            self.rollouts, 'verify.rollouts', 0, MAX_ROLLOUTS))
+        object.__setattr__(self, 'candidates', _count(
+            self.candidates, 'verify.candidates', 1, MAX_VERIFY_CANDIDATES))
+        object.__setattr__(self, 'seed', _count(self.seed, 'verify.seed', 0, 2 ** 63 - 1))
+        values = self.pose_uncertainty
+        if isinstance(values, (str, bytes, Mapping)) or np.ndim(values) != 1 or \
+                np.size(values) != 3:
+            raise InvalidInputError(f'expected [dx, dy, dtheta], got {values!r}',
+                                    field='verify.pose_uncertainty')
+        pose = tuple(as_scalar(v, f'verify.pose_uncertainty[{i}]', minimum=0.0)
+                     for i, v in enumerate(values))
+        _within(max(pose[:2]), 'verify.pose_uncertainty', 0.0, MAX_MAGNITUDE)
+        _within(pose[2], 'verify.pose_uncertainty[2]', 0.0, 1.0)
+        object.__setattr__(self, 'pose_uncertainty', pose)
+        friction = as_scalar(self.friction_uncertainty, 'verify.friction_uncertainty',
+                             minimum=0.0)
+        _within(friction, 'verify.friction_uncertainty', 0.0, 1.0)
+        object.__setattr__(self, 'friction_uncertainty', friction)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """
@@ -130,6 +230,10 @@ class Scenario:
     fixels : tuple of Fixel
         The fixels when the scenario gave them (empty otherwise).
     name : str
+    execution : ExecutionConfig
+        How the pushes are executed (default: held).
+    verify : VerifyConfig
+        Time-resolved verification under uncertainty (default: off).
 
     """
 
@@ -138,6 +242,8 @@ class Scenario:
     push_region: PushRegionConfig = PushRegionConfig()
     fixels: Tuple[Fixel, ...] = ()
     name: str = field(default='scenario')
+    execution: ExecutionConfig = ExecutionConfig()
+    verify: VerifyConfig = VerifyConfig()
 
 
 def check_range(value: float, field: str, low: float, high: float) -> None:
@@ -370,9 +476,15 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
     pusher = PusherConfig(**_check_keys(data.get('pusher') or {}, PUSHER_KEYS, 'pusher'))
     region = PushRegionConfig(**_check_keys(
         data.get('push_region') or {}, REGION_KEYS, 'push_region'))
+    execution = ExecutionConfig(**_check_keys(
+        data.get('execution') or {}, EXECUTION_KEYS, 'execution'))
+    verify = VerifyConfig(**_check_keys(data.get('verify') or {}, VERIFY_KEYS, 'verify'))
+    if verify.rollouts > 0 and (part.boundary is None or part.kind != 'body'):
+        raise ScenarioError('verification needs a body part with a boundary',
+                            field='verify.rollouts')
     label = data.get('name', name)
     scenario = Scenario(problem=problem, pusher=pusher, push_region=region, fixels=fixels,
-                        name=str(label))
+                        name=str(label), execution=execution, verify=verify)
     check_limits(scenario)
     return scenario
 

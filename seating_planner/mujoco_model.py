@@ -1,0 +1,158 @@
+r"""
+A planar MuJoCo model of a part among its fixels, for time-resolved verification.
+
+The recipe of ``/work/shared/notes/held-pushes.md`` (see ``doc/verification.md``):
+one body with joints slide x, slide y, hinge z at the centre of mass and the
+exact mass matrix diag(m, m, I); the part as a shell of thin boxes, one along
+each edge of its polygon (or of a dense polygon through a B-spline), each
+inside the part with its outer face on the edge; each fixel a small
+fixed sphere whose surface passes through the fixel point, carrying the
+fixel's friction; elliptic cones, 1 ms Euler steps, stiff contacts.
+This module imports :mod:`mujoco` only inside :func:`build_mujoco_model`.
+"""
+
+from dataclasses import dataclass
+from typing import Sequence, Tuple
+
+import numpy as np
+
+from seating_planner.model import Fixel
+
+#: Fixel sphere radius, times the part size.
+FIXEL_RADIUS_RTOL = 1e-3
+#: Samples per segment of the dense polygon through a B-spline boundary.
+BSPLINE_SAMPLES = 32
+#: Extent of the boxes along z, times the part size (the model is planar).
+THICKNESS_RTOL = 0.5
+#: Width of the boxes into the part, times the part size (capped at a quarter of the
+#: shortest edge): far beyond the penetration of the stiff contacts, so that a fixel
+#: cannot enter the hollow shell.
+SHELL_RTOL = 0.02
+#: Simulation time step [s].
+TIMESTEP = 1e-3
+#: Contact parameters (stiff contacts: penetration of a few micrometres at rest).
+SOLREF = '0.002 1'
+SOLIMP = '0.99 0.99 0.001 0.5 2'
+
+
+@dataclass(frozen=True)
+class PartModel:
+    """
+    A compiled MuJoCo model of one part and its fixels.
+
+    Attributes
+    ----------
+    model : mujoco.MjModel
+        Joints ``x``, ``y``, ``theta`` (qpos = the pose relative to the part's
+        pose at build time is *not* used: qpos is the pose itself).
+    fixel_geoms : tuple of int
+        Geom id of each fixel sphere, in fixel order.
+    outline : numpy.ndarray
+        ``(n, 2)`` the polygon modelled, part frame.
+
+    """
+
+    model: object
+    fixel_geoms: Tuple[int, ...]
+    outline: np.ndarray
+
+
+def outline(boundary) -> np.ndarray:
+    """Return the polygon modelled: the vertices, or a dense polygon through a B-spline."""
+    if boundary.kind == 'polygon':
+        return np.asarray(boundary.points, dtype=float)
+    return boundary.polyline(BSPLINE_SAMPLES)[:-1]
+
+
+def _fmt(values: Sequence[float]) -> str:
+    return ' '.join(f'{float(v):.17g}' for v in values)
+
+
+def mjcf(boundary, mass: float, inertia: float, fixels: Sequence[Fixel]
+         ) -> Tuple[str, np.ndarray]:
+    r"""
+    Return the MJCF text of the model and the polygon modelled (part frame).
+
+    Edge :math:`(a, b)` of the outline, with unit tangent :math:`\hat t`, inward
+    normal :math:`\hat n` and length L, becomes a box of half sizes
+    :math:`(L/2, w/2, h/2)` centred at :math:`(a + b)/2 + (w/2)\hat n`, turned
+    by :math:`\mathrm{atan2}(\hat t_y, \hat t_x)`: its outer face is the edge
+    and it lies inside the part (at a convex vertex inside both neighbouring
+    half-planes, at a reflex vertex inside its own), so the union of the boxes
+    has the outline as its outer surface.
+
+    Parameters
+    ----------
+    boundary : seating_planner.geometry.Boundary
+        Part frame (origin at the centre of mass).
+    mass, inertia : float
+        [kg], [kg m^2] about the centre of mass.
+    fixels : sequence of Fixel
+        Fixture frame.
+
+    Returns
+    -------
+    (str, numpy.ndarray)
+
+    """
+    size = float(boundary.scale)
+    poly = outline(boundary)
+    nxt = np.roll(poly, -1, axis=0)
+    edges = nxt - poly
+    lengths = np.linalg.norm(edges, axis=1)
+    tangents = edges / lengths[:, None]
+    normals = np.stack([-tangents[:, 1], tangents[:, 0]], axis=1)
+    width = min(SHELL_RTOL * size, 0.25 * float(lengths.min()) if boundary.kind == 'polygon'
+                else SHELL_RTOL * size)
+    half_z = 0.5 * THICKNESS_RTOL * size
+    radius = FIXEL_RADIUS_RTOL * size
+    geoms = []
+    for a, b, n, t, length in zip(poly, nxt, normals, tangents, lengths):
+        centre = 0.5 * (a + b) + 0.5 * width * n
+        angle = float(np.arctan2(t[1], t[0]))
+        geoms.append(f'<geom type="box" size="{0.5 * length:.17g} {0.5 * width:.17g} '
+                     f'{half_z:.17g}" pos="{_fmt(centre)} 0" euler="0 0 {angle:.17g}" '
+                     f'friction="0 0 0" contype="1" conaffinity="0"/>')
+    fixel_xml = []
+    for k, fixel in enumerate(fixels):
+        centre = np.asarray(fixel.position) - radius * np.asarray(fixel.normal)
+        fixel_xml.append(
+            f'<geom name="fixel{k}" type="sphere" size="{radius:.17g}" '
+            f'pos="{_fmt(centre)} 0" friction="{float(fixel.friction):.17g} 0 0" '
+            f'priority="1" contype="0" conaffinity="1"/>')
+    xml = f"""<mujoco model="seating_part">
+  <compiler angle="radian" boundmass="0" boundinertia="0"/>
+  <option timestep="{TIMESTEP:g}" gravity="0 0 0" integrator="Euler" cone="elliptic"
+          tolerance="1e-10" iterations="100"/>
+  <default><geom condim="3" solref="{SOLREF}" solimp="{SOLIMP}" margin="0"/></default>
+  <worldbody>
+    {''.join(fixel_xml)}
+    <body name="part">
+      <joint name="x" type="slide" axis="1 0 0" damping="0" armature="0"/>
+      <joint name="y" type="slide" axis="0 1 0" damping="0" armature="0"/>
+      <joint name="theta" type="hinge" axis="0 0 1" damping="0" armature="0"/>
+      <inertial pos="0 0 0" mass="{float(mass):.17g}"
+                diaginertia="{0.5 * inertia:.17g} {0.5 * inertia:.17g} {float(inertia):.17g}"/>
+      {''.join(geoms)}
+    </body>
+  </worldbody>
+</mujoco>"""
+    return xml, poly
+
+
+def build_mujoco_model(boundary, mass: float, inertia: float,
+                       fixels: Sequence[Fixel]) -> PartModel:
+    """
+    Compile the planar model of :func:`mjcf` (imports :mod:`mujoco`).
+
+    Returns
+    -------
+    PartModel
+
+    """
+    import mujoco
+    xml, poly = mjcf(boundary, mass, inertia, fixels)
+    model = mujoco.MjModel.from_xml_string(xml)
+    geoms = tuple(int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f'fixel{k}'))
+                  for k in range(len(fixels)))
+    return PartModel(model=model, fixel_geoms=geoms, outline=poly)

@@ -1,0 +1,585 @@
+r"""
+Time-resolved verification of pushes under pose and friction uncertainty (MuJoCo).
+
+Each candidate push is simulated from N perturbed start poses and fixel
+frictions in the planar model of :mod:`seating_planner.mujoco_model`, held
+(a constant force) or struck (an impulse, then coasting), until the part is
+at rest, has left the fixture, or the time runs out; a rollout succeeds when
+the part ends seated and at rest.  Pushes get a success rate and its 95 %
+Wilson lower bound, and are ranked by the bound.  See ``doc/verification.md``.
+:mod:`mujoco` is imported only when a verification runs.
+"""
+
+from collections import Counter
+from dataclasses import dataclass, field, replace
+import math
+import time
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from seating_planner.errors import InvalidInputError
+from seating_planner.geometry import cross2, to_part
+from seating_planner.model import Fixel, Part
+from seating_planner.multistep import fixel_state
+
+#: Time scale of a held push [s]: the force is ``m * size / HOLD_TIME_SCALE**2``, which
+#: moves a free part by half its size in one time scale (a held push from rest is
+#: scale-free: force k F traces the same path as F with time scaled by 1 / sqrt(k)).
+HOLD_TIME_SCALE = 0.5
+#: Simulated time limit of a rollout [s].
+MAX_TIME = 12.0
+#: Steps simulated between two checks of the rollouts (0.25 s at 1 ms).
+CHUNK_STEPS = 250
+#: A part is at rest when every point within the part size moves slower than this,
+#: times size / HOLD_TIME_SCALE (soft contacts creep by about 1e-5 of that).
+REST_RTOL = 2e-4
+#: Steps at the end of a chunk over which the part must stay at rest.
+REST_STEPS = 50
+#: A part that moved further than this times its size, or turned by more than
+#: LEAVE_ANGLE [rad], has left the fixture.
+LEAVE_RTOL = 0.5
+LEAVE_ANGLE = 0.5
+#: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
+#: get the full number).
+SCREEN_ROLLOUTS = 6
+#: At most this many candidates are screened (in the order given).
+MAX_SCREENED = 48
+#: Redraws allowed per perturbed start before giving up.
+MAX_REDRAWS = 1000
+#: A push counts as robust when its success_lower reaches this.
+ROBUST_LOWER = 0.5
+#: Two-sided 95 % normal quantile of the Wilson bound.
+WILSON_Z = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class VerifyProgress:
+    """
+    Progress of a verification, passed to the ``progress`` callback after every batch.
+
+    Attributes
+    ----------
+    candidates_checked : int
+        Candidates with all their rollouts of the current stage done.
+    candidates_total : int
+        Candidates in the verification (screened ones included).
+    rollouts_done, rollouts_total : int
+        Rollouts finished, and planned for both stages.
+    best : PushPoint or None
+        Best push so far by ``success_lower`` (None before the first finishes).
+
+    """
+
+    candidates_checked: int
+    candidates_total: int
+    rollouts_done: int
+    rollouts_total: int
+    best: Optional[object] = None
+
+
+@dataclass(frozen=True)
+class PushSpec:
+    """
+    One push to verify: part-frame point and direction, and the size of the push.
+
+    Attributes
+    ----------
+    point : numpy.ndarray
+        ``(2,)`` part frame [m].
+    direction : numpy.ndarray
+        ``(2,)`` unit, part frame.
+    magnitude : float
+        Held force [N] (hold) or impulse [N s] (strike).
+
+    """
+
+    point: np.ndarray
+    direction: np.ndarray
+    magnitude: float
+
+
+@dataclass
+class RolloutOutcome:
+    """
+    The end of one rollout.
+
+    Attributes
+    ----------
+    kind : str
+        ``'seated'``, ``'jammed'``, ``'left'`` or ``'moving'``.
+    time : float
+        Simulated time when it ended [s] (seated: at rest from then on).
+    gaps : numpy.ndarray
+        ``(k,)`` final gaps [m] (NaN: the fixel's ray misses the part).
+    pose : numpy.ndarray
+        ``(3,)`` final pose.
+
+    """
+
+    kind: str
+    time: float
+    gaps: np.ndarray
+    pose: np.ndarray
+
+
+@dataclass(frozen=True)
+class Perturbations:
+    """
+    The perturbed starts: poses ``(n, 3)`` and fixel friction coefficients ``(n, k)``.
+
+    Row j is the same for every candidate (common random numbers: candidates
+    are compared on the same draws).
+    """
+
+    poses: np.ndarray
+    friction: np.ndarray
+
+
+@dataclass
+class PushStats:
+    """Rollout outcomes of one push so far."""
+
+    outcomes: List[RolloutOutcome] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        """Rollouts finished."""
+        return len(self.outcomes)
+
+    @property
+    def seated(self) -> int:
+        """Rollouts that seated."""
+        return sum(o.kind == 'seated' for o in self.outcomes)
+
+
+def wilson_lower(successes: int, n: int, z: float = WILSON_Z) -> float:
+    r"""
+    Return the Wilson score lower bound of a binomial proportion.
+
+    .. math::
+
+        \frac{\hat p + \frac{z^2}{2n} - z\sqrt{\frac{\hat p (1 - \hat p)}{n}
+        + \frac{z^2}{4 n^2}}}{1 + z^2 / n}, \qquad \hat p = s / n
+
+    (NaN for n = 0).
+    """
+    if n <= 0:
+        return math.nan
+    p = successes / n
+    z2 = z * z
+    centre = p + z2 / (2 * n)
+    spread = z * math.sqrt(p * (1.0 - p) / n + z2 / (4 * n * n))
+    return max(0.0, (centre - spread) / (1.0 + z2 / n))
+
+
+def hold_force(part: Part) -> float:
+    """Return the held force magnitude [N]: ``m * size / HOLD_TIME_SCALE**2``."""
+    return float(part.mass) * float(part.boundary.scale) / HOLD_TIME_SCALE ** 2
+
+
+def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
+                       pose_uncertainty: Sequence[float], friction_uncertainty: float,
+                       seed: int) -> Perturbations:
+    r"""
+    Draw n perturbed starts: pose :math:`q_0 + U(\pm u)`, friction :math:`\mu_i (1 + U(\pm f))`.
+
+    A pose that puts a fixel inside the part is redrawn (up to
+    :data:`MAX_REDRAWS` times per start).  Deterministic for a seed.
+
+    Raises
+    ------
+    InvalidInputError
+        No admissible pose found (``verify.pose_uncertainty``).
+
+    """
+    rng = np.random.default_rng(seed)
+    u = np.asarray(pose_uncertainty, dtype=float)
+    base = np.asarray(part.pose, dtype=float)
+    positions = np.array([f.position for f in fixels], dtype=float)
+    mu = np.array([f.friction for f in fixels], dtype=float)
+    poses = np.empty((n, 3))
+    for j in range(n):
+        for _ in range(MAX_REDRAWS):
+            pose = base + rng.uniform(-1.0, 1.0, 3) * u
+            inside = to_part(pose, positions)
+            if not any(part.boundary.contains(p) for p in inside):
+                break
+        else:
+            raise InvalidInputError(
+                f'no start pose within the uncertainty keeps every fixel outside the part '
+                f'after {MAX_REDRAWS} draws', field='verify.pose_uncertainty')
+        poses[j] = pose
+    scale = 1.0 + rng.uniform(-1.0, 1.0, (n, len(fixels))) * float(friction_uncertainty)
+    return Perturbations(poses=poses, friction=np.maximum(mu * scale, 0.0))
+
+
+def _rotation(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def push_wrench(spec: PushSpec, pose: Sequence[float]) -> np.ndarray:
+    r"""
+    Return the push at ``pose``, fixture frame: :math:`(f R \hat d,\; R p \times f R \hat d)`.
+
+    The point and direction move with the part (the robot pushes the planned
+    point of the part along the planned direction relative to it).
+    """
+    rot = _rotation(float(pose[2]))
+    r = rot @ spec.point
+    force = spec.magnitude * (rot @ spec.direction)
+    return np.array([force[0], force[1], float(cross2(r, force))])
+
+
+class RolloutEngine:
+    """
+    Runs batches of rollouts of pushes on one part model (imports :mod:`mujoco`).
+
+    Parameters
+    ----------
+    part : Part
+        A body with a boundary.
+    fixels : sequence of Fixel
+    mode : str
+        ``'hold'`` or ``'strike'``.
+    seat_tolerance : float
+        Gaps up to this [m] count as seated.
+    nthread : int
+        Threads of :mod:`mujoco.rollout`.
+
+    """
+
+    def __init__(self, part: Part, fixels: Sequence[Fixel], mode: str, seat_tolerance: float,
+                 nthread: int = 2) -> None:
+        """Compile the model and start the thread pool."""
+        import mujoco
+        from mujoco import rollout
+        from seating_planner.mujoco_model import build_mujoco_model
+        self._mujoco = mujoco
+        self.part = part
+        self.fixels = tuple(fixels)
+        self.mode = mode
+        self.tol = float(seat_tolerance)
+        self.size = float(part.boundary.scale)
+        self.built = build_mujoco_model(part.boundary, part.mass, part.inertia, self.fixels)
+        self.model = self.built.model
+        self.nthread = max(1, int(nthread))
+        self._datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
+        self._pool = rollout.Rollout(nthread=self.nthread)
+        self._models: dict = {}
+        self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self.nstate = int(mujoco.mj_stateSize(self.model, self._spec))
+        self.v_rest = REST_RTOL * self.size / HOLD_TIME_SCALE
+
+    def close(self) -> None:
+        """Stop the thread pool."""
+        self._pool.close()
+
+    def __enter__(self) -> 'RolloutEngine':
+        """Return self."""
+        return self
+
+    def __exit__(self, *exc) -> None:
+        """Stop the thread pool."""
+        self.close()
+
+    def model_for(self, key: int, friction: np.ndarray):
+        """Return (and keep) a copy of the model with the fixels' friction set."""
+        model = self._models.get(key)
+        if model is None:
+            import copy
+            model = copy.copy(self.model)
+            for geom, mu in zip(self.built.fixel_geoms, friction):
+                model.geom_friction[geom, 0] = mu
+            self._models[key] = model
+        return model
+
+    def initial(self, spec: PushSpec, pose: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the initial state and the applied generalized force of a rollout."""
+        state = np.zeros(self.nstate)
+        state[1:4] = pose
+        velocity = np.asarray(self.part.velocity, dtype=float)
+        wrench = push_wrench(spec, pose)
+        if self.mode == 'strike':
+            mass = np.array([self.part.mass, self.part.mass, self.part.inertia])
+            state[4:7] = velocity + wrench / mass
+            return state, np.zeros(3)
+        state[4:7] = velocity
+        return state, wrench
+
+    def run(self, jobs: Sequence[Tuple[PushSpec, int, np.ndarray, np.ndarray]],
+            should_continue: Callable[[int], bool] = lambda done: True,
+            record: bool = False) -> Tuple[List[Optional[RolloutOutcome]], list]:
+        """
+        Run rollouts to their end, a chunk of steps at a time.
+
+        Parameters
+        ----------
+        jobs : sequence of (PushSpec, key, pose, friction)
+            ``key`` names the friction draw (its model copy is reused).
+        should_continue : callable
+            Called after every chunk with the number of rollouts finished so far;
+            False stops the batch (unfinished rollouts give None).
+        record : bool
+            Also return every rollout's poses, one per step.
+
+        Returns
+        -------
+        (list of RolloutOutcome or None, list of numpy.ndarray)
+
+        """
+        mujoco = self._mujoco
+        n = len(jobs)
+        states = np.zeros((n, self.nstate))
+        controls = np.zeros((n, 1, 3))
+        models = []
+        for i, (spec, key, pose, friction) in enumerate(jobs):
+            states[i], controls[i, 0] = self.initial(spec, pose)
+            models.append(self.model_for(key, friction))
+        start = states[:, 1:4].copy()
+        outcomes: List[Optional[RolloutOutcome]] = [None] * n
+        paths = [[states[i, 1:4].copy()] for i in range(n)] if record else []
+        active = np.arange(n)
+        steps = 0
+        max_steps = int(round(MAX_TIME / self.model.opt.timestep))
+        dt = float(self.model.opt.timestep)
+        done = 0
+        while len(active) and steps < max_steps:
+            nstep = min(CHUNK_STEPS, max_steps - steps)
+            out, _ = self._pool.rollout(
+                [models[i] for i in active], self._datas, states[active], controls[active],
+                control_spec=int(mujoco.mjtState.mjSTATE_QFRC_APPLIED), nstep=nstep)
+            steps += nstep
+            still = []
+            for row, i in enumerate(active):
+                traj = out[row]
+                if record:
+                    paths[i].append(traj[:, 1:4].copy())
+                states[i] = traj[-1]
+                result = self._classify(traj, start[i], steps * dt, steps >= max_steps, dt)
+                if result is None:
+                    still.append(i)
+                else:
+                    outcomes[i] = result
+                    done += 1
+            active = np.array(still, dtype=int)
+            if len(active) and not should_continue(done):
+                break
+        if record:
+            paths = [np.vstack(p) for p in paths]
+        return outcomes, paths
+
+    def _speed(self, traj: np.ndarray) -> np.ndarray:
+        vel = traj[:, 4:7]
+        return np.hypot(vel[:, 0], vel[:, 1]) + np.abs(vel[:, 2]) * self.size
+
+    def _classify(self, traj: np.ndarray, start: np.ndarray, t_end: float, last: bool,
+                  dt: float) -> Optional[RolloutOutcome]:
+        pose = traj[-1, 1:4]
+        moved = float(np.hypot(*(pose[:2] - start[:2])))
+        if moved > LEAVE_RTOL * self.size or abs(pose[2] - start[2]) > LEAVE_ANGLE:
+            return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy())
+        speed = self._speed(traj)
+        resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))
+        if not resting and not last:
+            return None
+        gaps = fixel_state(self.part.boundary, pose, self.fixels).gaps
+        if not resting:
+            return RolloutOutcome('moving', t_end, gaps, pose.copy())
+        fast = np.nonzero(speed >= self.v_rest)[0]
+        t_rest = t_end - dt * (len(speed) - (fast[-1] + 1 if len(fast) else 0))
+        if np.all(np.isfinite(gaps)) and np.all(gaps <= self.tol):
+            return RolloutOutcome('seated', t_rest, gaps, pose.copy())
+        if not np.any(np.isfinite(gaps) & (gaps <= self.tol)):
+            return RolloutOutcome('left', t_rest, gaps, pose.copy())
+        return RolloutOutcome('jammed', t_rest, gaps, pose.copy())
+
+
+def describe_failure(outcomes: Sequence[RolloutOutcome], tol: float) -> str:
+    """
+    Return the most frequent failure of a push, in words (``'seated'`` if none failed).
+
+    A jam names the contacts (1-based, fixel order) that hold the part and the
+    median width of each open gap, e.g. ``'jammed: contacts 1, 2 hold, gap 3
+    open 4.2 mm (5 of 32 rollouts)'``.
+    """
+    failures = [o for o in outcomes if o.kind != 'seated']
+    if not failures:
+        return 'seated' if outcomes else ''
+    keys = []
+    for o in failures:
+        if o.kind == 'jammed':
+            closed = tuple(int(i) for i in np.nonzero(np.isfinite(o.gaps) & (o.gaps <= tol))[0])
+            keys.append(('jammed', closed))
+        else:
+            keys.append((o.kind, ()))
+    (kind, closed), count = Counter(keys).most_common(1)[0]
+    tail = f' ({count} of {len(outcomes)} rollouts)'
+    if kind == 'left':
+        return 'left the fixture' + tail
+    if kind == 'moving':
+        return f'still moving after {MAX_TIME:g} s' + tail
+    group = [o for o, key in zip(failures, keys) if key == (kind, closed)]
+    gaps = np.array([o.gaps for o in group])
+    k = gaps.shape[1]
+    open_ = [i for i in range(k) if i not in closed]
+    widths = [np.nanmedian(gaps[:, i]) * 1e3 for i in open_]
+    holds = ', '.join(str(i + 1) for i in closed)
+    word = 'contact' if len(closed) == 1 else 'contacts'
+    gap_word = 'gap' if len(open_) == 1 else 'gaps'
+    opened = ', '.join(str(i + 1) for i in open_)
+    sizes = ', '.join('n/a' if not math.isfinite(w) else f'{w:.3g}' for w in widths)
+    return f'jammed: {word} {holds} hold, {gap_word} {opened} open {sizes} mm' + tail
+
+
+@dataclass
+class VerificationRun:
+    """What :func:`verify_pushes` returns: the verified pushes and how the run ended."""
+
+    stats: List[PushStats]
+    cancelled: bool = False
+    budget_reached: bool = False
+    rollouts_done: int = 0
+
+
+def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec],
+                  rollouts: int, pose_uncertainty: Sequence[float],
+                  friction_uncertainty: float, mode: str, seat_tolerance: float,
+                  keep: int, seed: int = 0,
+                  progress: Optional[Callable[[int, int, int, int, List[PushStats]], None]] = None,
+                  should_stop: Optional[Callable[[], bool]] = None,
+                  deadline: Optional[float] = None) -> VerificationRun:
+    """
+    Roll out every push ``rollouts`` times under uncertainty (screening first).
+
+    With more than ``keep`` pushes, each is first screened with
+    :data:`SCREEN_ROLLOUTS` rollouts (at most :data:`MAX_SCREENED` pushes, in
+    the order given); the ``keep`` best by Wilson lower bound (then by order)
+    get the remaining rollouts.  Rollout j of every push starts from the same
+    perturbed draw j.
+
+    Parameters
+    ----------
+    part, fixels
+        The scenario's part (at its start pose) and fixels.
+    specs : sequence of PushSpec
+        Candidate pushes, in order of preference.
+    rollouts : int
+        N > 0.
+    pose_uncertainty, friction_uncertainty
+        +- uniform bounds.
+    mode : str
+        ``'hold'`` or ``'strike'``.
+    seat_tolerance : float
+        [m].
+    keep : int
+        Pushes that get all N rollouts.
+    seed : int
+        Seed of the perturbation draws.
+    progress : callable, optional
+        ``progress(checked, total, done, planned, stats)`` after every batch.
+    should_stop : callable, optional
+        Polled between batches; True stops at once (``cancelled``).
+    deadline : float, optional
+        A ``time.perf_counter()`` value; the run stops there (``budget_reached``).
+
+    Returns
+    -------
+    VerificationRun
+
+    """
+    specs = list(specs)[:MAX_SCREENED] if len(specs) > keep else list(specs)
+    count = len(specs)
+    stats = [PushStats() for _ in specs]
+    run = VerificationRun(stats=stats)
+    if not count:
+        return run
+    draws = draw_perturbations(part, fixels, rollouts, pose_uncertainty,
+                               friction_uncertainty, seed)
+    screen = min(rollouts, SCREEN_ROLLOUTS) if count > keep else rollouts
+    planned = count * screen + (min(keep, count) * (rollouts - screen) if count > keep else 0)
+    finished = [0]
+
+    def halt() -> bool:
+        if should_stop is not None and should_stop():
+            run.cancelled = True
+        elif deadline is not None and time.perf_counter() > deadline:
+            run.budget_reached = True
+        return run.cancelled or run.budget_reached
+
+    with RolloutEngine(part, fixels, mode, seat_tolerance) as engine:
+        def stage(indices: Sequence[int], first: int, last: int) -> None:
+            jobs, owners = [], []
+            for i in indices:
+                for j in range(first, last):
+                    jobs.append((specs[i], j, draws.poses[j], draws.friction[j]))
+                    owners.append(i)
+            if not jobs or halt():
+                return
+
+            def tick(done: int) -> bool:
+                if progress is not None:
+                    progress(sum(s.n >= last for s in stats), count, finished[0] + done,
+                             planned, stats)
+                return not halt()
+
+            outcomes, _ = engine.run(jobs, tick)
+            for owner, outcome in zip(owners, outcomes):
+                if outcome is not None:
+                    stats[owner].outcomes.append(outcome)
+                    finished[0] += 1
+            if progress is not None:
+                progress(sum(s.n >= last for s in stats), count, finished[0], planned, stats)
+
+        stage(range(count), 0, screen)
+        if count > keep and rollouts > screen and not (run.cancelled or run.budget_reached):
+            order = sorted(range(count), key=lambda i: (
+                -_lower(stats[i]), -stats[i].seated, i))
+            stage(sorted(order[:keep]), screen, rollouts)
+    run.rollouts_done = finished[0]
+    return run
+
+
+def _lower(stats: PushStats) -> float:
+    value = wilson_lower(stats.seated, stats.n)
+    return -1.0 if math.isnan(value) else value
+
+
+def summarize(stats: PushStats, tol: float) -> dict:
+    """Return success_rate, success_lower, rollouts, outcome and hold_time of a push."""
+    n = stats.n
+    seated = [o.time for o in stats.outcomes if o.kind == 'seated']
+    return {
+        'success_rate': stats.seated / n if n else math.nan,
+        'success_lower': wilson_lower(stats.seated, n),
+        'rollouts': n,
+        'outcome': describe_failure(stats.outcomes, tol),
+        'hold_time': max(seated) if seated else math.nan,
+    }
+
+
+def simulate_push(part: Part, fixels: Sequence[Fixel], spec: PushSpec, mode: str,
+                  seat_tolerance: float,
+                  pose: Optional[Sequence[float]] = None,
+                  friction: Optional[Sequence[float]] = None
+                  ) -> Tuple[RolloutOutcome, np.ndarray]:
+    """
+    Simulate one push from the part's pose (or ``pose``) and return its end and its poses.
+
+    Returns
+    -------
+    (RolloutOutcome, numpy.ndarray)
+        The outcome and the ``(steps + 1, 3)`` poses, one per 1 ms step.
+
+    """
+    start = np.asarray(part.pose if pose is None else pose, dtype=float)
+    mu = np.array([f.friction for f in fixels] if friction is None else friction, dtype=float)
+    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=1) as engine:
+        outcomes, paths = engine.run([(spec, 0, start, mu)], record=True)
+    return outcomes[0], paths[0]
+
+
+def with_verification(point, summary: dict):
+    """Return the PushPoint ``point`` with the fields of :func:`summarize` set."""
+    return replace(point, **summary)
