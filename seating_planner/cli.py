@@ -77,8 +77,13 @@ def plan_to_dict(result: PlanResult) -> dict:
          'position_tolerance': p.position_tolerance, 'score': p.score,
          'certainty': p.certainty, 'certain_min_impulse': p.certain_min_impulse,
          'certain_max_impulse': p.certain_max_impulse, 'simulated': p.simulated,
-         'simulated_impulse': p.simulated_impulse}
+         'simulated_impulse': p.simulated_impulse, 'source': p.source,
+         'execution': p.execution, 'force': p.force, 'hold_time': p.hold_time,
+         'success_rate': p.success_rate, 'success_lower': p.success_lower,
+         'rollouts': p.rollouts, 'outcome': p.outcome}
         for p in result.push_points]
+    doc['verified'] = result.verified
+    doc['verification_cancelled'] = result.verification_cancelled
     return _clean(doc)
 
 
@@ -158,15 +163,19 @@ def _build_parser() -> argparse.ArgumentParser:
     plan_p.add_argument('--json', action='store_true', help='print one JSON document')
     plan_p.add_argument('--plot', metavar='FILE.png', help='write a picture of the plan')
     verify_p = sub.add_parser(
-        'verify', help='simulate a ranked push with the time-resolved multi-step simulator')
+        'verify', help='simulate a ranked push in time-resolved physics (MuJoCo by default)')
     verify_p.add_argument('scenario', help='scenario YAML file (with a part boundary)')
     verify_p.add_argument('--push', type=int, default=1, metavar='K',
                           help='which ranked push (1 = best, default)')
     verify_p.add_argument('--substeps', type=int, default=200, metavar='N',
                           help='sub-steps of h/N (default 200)')
     verify_p.add_argument('--profile', choices=('constant', 'impulse'), default='constant',
-                          help='the push as a constant force p/h over h (default) or an '
-                          'impulse at the start of the step')
+                          help='multistep engine: the push as a constant force p/h over h '
+                          '(default) or an impulse at the start of the step')
+    verify_p.add_argument('--engine', choices=('mujoco', 'multistep'), default='mujoco',
+                          help="mujoco (default): the push executed as the scenario's "
+                          'execution.mode (hold or strike) from the start pose; multistep: '
+                          "the project's Stewart-Trinkle sub-step simulator over one step h")
     verify_p.add_argument('--animate', metavar='FILE.gif', help='write the motion as a GIF')
     return parser
 
@@ -188,6 +197,8 @@ def verify(args: argparse.Namespace) -> int:
                                 field='--push')
     push = result.push_points[args.push - 1]
     fixels = scenario.fixels or fixels_from_problem(problem)
+    if args.engine == 'mujoco':
+        return _verify_mujoco(args, scenario, fixels, push)
     motion = simulate_multistep(problem.part, fixels, push.impulse, problem.time_step,
                                 args.substeps, profile=args.profile)
     one_step = simulate_step(problem, push.impulse)
@@ -203,6 +214,42 @@ def verify(args: argparse.Namespace) -> int:
         animate_motion(scenario, fixels, push, motion, args.animate)
         print(f'  animation written to {args.animate}')
     return 0 if motion.seated else 3
+
+
+def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
+    """``seating-planner verify --engine mujoco``: one push from the start pose, in MuJoCo."""
+    from seating_planner.multistep import fixel_state
+    from seating_planner.verification import describe_failure, simulate_push
+    from seating_planner.verified_plan import push_spec
+    part = scenario.problem.part
+    mode = scenario.execution.mode
+    tol = scenario.execution.seat_tolerance * float(part.boundary.scale)
+    spec = push_spec(scenario, push)
+    outcome, poses = simulate_push(part, fixels, spec, mode, tol)
+    what = (f'hold {spec.magnitude:.4g} N' if mode == 'hold'
+            else f'strike {spec.magnitude:.4g} N s')
+    print(f'{scenario.name}: push {args.push} ({push.source}) at {_fmt(push.position)} along '
+          f'{_fmt(push.direction)}: {what}')
+    if push.rollouts:
+        print(f'  verified: seats in {push.success_rate:.0%} of {push.rollouts} perturbed '
+              f'rollouts (95 % lower bound {push.success_lower:.2f}); {push.outcome}')
+    seated = outcome.kind == 'seated'
+    words = describe_failure([outcome], tol).replace(' (1 of 1 rollouts)', '')
+    state = 'seated and at rest' if seated else f'NOT seated: {words}'
+    print(f'  MuJoCo ({mode}, from the start pose): {state}, after {outcome.time:.3f} s, '
+          f'end gaps {_fmt(outcome.gaps)} (tolerance {tol:.3g} m)')
+    if args.animate:
+        from types import SimpleNamespace
+        from seating_planner.plotting import animate_motion
+        picks = np.unique(np.linspace(0, len(poses) - 1, 60).round().astype(int))
+        gaps = np.array([fixel_state(part.boundary, poses[k], fixels).gaps for k in picks])
+        motion = SimpleNamespace(poses=poses[picks], gaps=gaps, seated=seated)
+        times = picks * 1e-3
+        animate_motion(scenario, fixels, push, motion, args.animate, frames=len(picks),
+                       times=times, title=f'{scenario.name}: {mode} push {args.push}, '
+                       f'{"seated" if seated else "not seated"} (MuJoCo)')
+        print(f'  animation written to {args.animate}')
+    return 0 if seated else 3
 
 
 def main(argv: Optional[List[str]] = None) -> int:

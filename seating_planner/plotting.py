@@ -10,7 +10,7 @@ moment's share).
 """
 
 from pathlib import Path
-from typing import Union
+from typing import Optional, Union
 
 import numpy as np
 from seating_planner.geometry import to_fixture
@@ -195,7 +195,7 @@ def plot_plan(result: PlanResult, path: Union[str, Path]) -> Path:
 
 
 def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
-                   frames: int = 60) -> Path:
+                   frames: int = 60, times=None, title: Optional[str] = None) -> Path:
     """
     Write the time-resolved motion of a push as an animated GIF.
 
@@ -213,6 +213,10 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
         Output file (GIF, written with Pillow).
     frames : int
         Number of frames sampled from the sub-steps.
+    times : array_like, optional
+        Time [s] of each pose (labels in seconds instead of fractions of h).
+    title : str, optional
+        Replaces the default title.
 
     Returns
     -------
@@ -244,7 +248,8 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect('equal')
-        ax.set_title(f'{scenario.name}: {"seated" if motion.seated else "not seated"} at t = h')
+        ax.set_title(title or f'{scenario.name}: '
+                     f'{"seated" if motion.seated else "not seated"} at t = h')
         ax.legend(fontsize=7, loc='lower right')
         n = len(poses) - 1
 
@@ -253,7 +258,8 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
             pts = to_fixture(poses[idx], outline)
             line.set_data(pts[:, 0], pts[:, 1])
             gaps = ', '.join(f'{g:.4f}' for g in motion.gaps[idx])
-            text.set_text(f't = {idx / n:.2f} h\ngaps [m]: {gaps}')
+            when = f'{idx / n:.2f} h' if times is None else f'{times[idx]:.3f} s'
+            text.set_text(f't = {when}\ngaps [m]: {gaps}')
             return line, text
 
         anim = FuncAnimation(fig, draw, frames=len(picks), blit=False)

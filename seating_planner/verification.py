@@ -42,9 +42,15 @@ LEAVE_RTOL = 0.5
 LEAVE_ANGLE = 0.5
 #: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
 #: get the full number).
-SCREEN_ROLLOUTS = 6
+SCREEN_ROLLOUTS = 8
 #: At most this many candidates are screened (in the order given).
 MAX_SCREENED = 48
+#: Refinement: rounds of local search after screening, and how many of the best
+#: screened pushes get neighbours in each round.
+REFINE_ROUNDS = 3
+REFINE_TOP = 3
+#: Directions within this [rad] count as the same in the neighbourhood tie-break.
+POOL_ANGLE = 0.05
 #: Redraws allowed per perturbed start before giving up.
 MAX_REDRAWS = 1000
 #: A push counts as robust when its success_lower reaches this.
@@ -438,6 +444,8 @@ class VerificationRun:
     """What :func:`verify_pushes` returns: the verified pushes and how the run ended."""
 
     stats: List[PushStats]
+    specs: List[PushSpec] = field(default_factory=list)
+    pooled: List[float] = field(default_factory=list)
     cancelled: bool = False
     budget_reached: bool = False
     rollouts_done: int = 0
@@ -449,15 +457,24 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                   keep: int, seed: int = 0,
                   progress: Optional[Callable[[int, int, int, int, List[PushStats]], None]] = None,
                   should_stop: Optional[Callable[[], bool]] = None,
-                  deadline: Optional[float] = None) -> VerificationRun:
+                  deadline: Optional[float] = None,
+                  neighbours: Optional[Callable[[int, int], Sequence[PushSpec]]] = None,
+                  pool_radius: float = 0.0) -> VerificationRun:
     """
     Roll out every push ``rollouts`` times under uncertainty (screening first).
 
     With more than ``keep`` pushes, each is first screened with
     :data:`SCREEN_ROLLOUTS` rollouts (at most :data:`MAX_SCREENED` pushes, in
-    the order given); the ``keep`` best by Wilson lower bound (then by order)
-    get the remaining rollouts.  Rollout j of every push starts from the same
-    perturbed draw j.
+    the order given).  Then, for :data:`REFINE_ROUNDS` rounds, the
+    :data:`REFINE_TOP` best screened pushes get their ``neighbours`` screened
+    too (a local search: seat rates change within millimetres along a
+    boundary).  Finally the ``keep`` best by Wilson lower bound (then by
+    seated count, then by order) get the remaining rollouts.  Rollout j of
+    every push starts from the same perturbed draw j.  Ties of the bound are
+    broken by the pooled seat rate of the push and its neighbours (points
+    within ``pool_radius``, directions within :data:`POOL_ANGLE`): on the same
+    draws, a push in the middle of a robust stretch of boundary is preferred
+    to one at its edge.
 
     Parameters
     ----------
@@ -483,22 +500,32 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
         Polled between batches; True stops at once (``cancelled``).
     deadline : float, optional
         A ``time.perf_counter()`` value; the run stops there (``budget_reached``).
+    neighbours : callable, optional
+        ``neighbours(i, round)`` returns pushes near push i (appended to the
+        run, so indices past ``len(specs)`` are refinements).
+    pool_radius : float
+        [m] neighbourhood of the tie-break (0: none).
 
     Returns
     -------
     VerificationRun
+        ``stats`` in the order of the pushes (given, then refinements);
+        ``specs`` holds all of them.
 
     """
     specs = list(specs)[:MAX_SCREENED] if len(specs) > keep else list(specs)
     count = len(specs)
     stats = [PushStats() for _ in specs]
-    run = VerificationRun(stats=stats)
+    run = VerificationRun(stats=stats, specs=specs)
     if not count:
         return run
     draws = draw_perturbations(part, fixels, rollouts, pose_uncertainty,
                                friction_uncertainty, seed)
     screen = min(rollouts, SCREEN_ROLLOUTS) if count > keep else rollouts
-    planned = count * screen + (min(keep, count) * (rollouts - screen) if count > keep else 0)
+    screening = count > keep
+    refine = REFINE_ROUNDS if screening and neighbours is not None else 0
+    planned = (count + refine * REFINE_TOP * 4) * screen + \
+        (min(keep, count) * (rollouts - screen) if screening else 0)
     finished = [0]
 
     def halt() -> bool:
@@ -520,7 +547,7 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
 
             def tick(done: int) -> bool:
                 if progress is not None:
-                    progress(sum(s.n >= last for s in stats), count, finished[0] + done,
+                    progress(sum(s.n >= last for s in stats), len(stats), finished[0] + done,
                              planned, stats)
                 return not halt()
 
@@ -530,15 +557,58 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                     stats[owner].outcomes.append(outcome)
                     finished[0] += 1
             if progress is not None:
-                progress(sum(s.n >= last for s in stats), count, finished[0], planned, stats)
+                progress(sum(s.n >= last for s in stats), len(stats), finished[0], planned,
+                         stats)
+
+        def best(limit: int) -> List[int]:
+            pooled = pooled_rates(specs, stats, pool_radius)
+            order = sorted(range(len(stats)), key=lambda i: (
+                -_lower(stats[i]), -pooled[i], i))
+            return order[:limit]
 
         stage(range(count), 0, screen)
-        if count > keep and rollouts > screen and not (run.cancelled or run.budget_reached):
-            order = sorted(range(count), key=lambda i: (
-                -_lower(stats[i]), -stats[i].seated, i))
-            stage(sorted(order[:keep]), screen, rollouts)
+        for round_ in range(refine):
+            if run.cancelled or run.budget_reached:
+                break
+            first = len(specs)
+            for i in best(REFINE_TOP):
+                if stats[i].seated == 0:
+                    continue
+                for spec in neighbours(i, round_):
+                    specs.append(spec)
+                    stats.append(PushStats())
+            stage(range(first, len(specs)), 0, screen)
+        if screening and rollouts > screen and not (run.cancelled or run.budget_reached):
+            stage(sorted(best(keep)), screen, rollouts)
     run.rollouts_done = finished[0]
+    run.pooled = pooled_rates(specs, stats, pool_radius)
     return run
+
+
+def pooled_rates(specs: Sequence[PushSpec], stats: Sequence[PushStats],
+                 radius: float) -> List[float]:
+    r"""
+    Return each push's seat rate pooled with its neighbours' (NaN without rollouts).
+
+    Push j is a neighbour of push i when :math:`|p_j - p_i| \le` ``radius`` and
+    their directions differ by at most :data:`POOL_ANGLE`; the pooled rate is
+    :math:`\sum_j s_j / \sum_j n_j` over i and its neighbours.
+    """
+    n = len(stats)
+    if n == 0:
+        return []
+    points = np.array([s.point for s in specs[:n]])
+    dirs = np.array([s.direction for s in specs[:n]])
+    seated = np.array([s.seated for s in stats], dtype=float)
+    total = np.array([s.n for s in stats], dtype=float)
+    out = []
+    for i in range(n):
+        near = (np.linalg.norm(points - points[i], axis=1) <= radius) & \
+            (dirs @ dirs[i] >= math.cos(POOL_ANGLE))
+        near[i] = True
+        count = total[near].sum()
+        out.append(float(seated[near].sum() / count) if count else math.nan)
+    return out
 
 
 def _lower(stats: PushStats) -> float:

@@ -16,12 +16,20 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 from scipy.optimize import nnls
 
-from seating_planner.candidates import Candidate, generate_candidates
+from seating_planner.candidates import Candidate, generate_candidates, vertex_directions
 from seating_planner.geometry import pose_matrix, to_fixture
 from seating_planner.jamming import contacts_at, friction_cone_generators, jamming_subset
 from seating_planner.ranking import PushPoint
 from seating_planner.verification import (
     hold_force, HOLD_TIME_SCALE, PushSpec, summarize, verify_pushes, VerifyProgress)
+
+#: Refinement steps: round k moves a push by REFINE_STEPS[k] times the candidate spacing
+#: (perimeter / 64) along the boundary each way, or turns a vertex push by that fraction
+#: of its normal cone.
+REFINE_STEPS = ((0.25, 0.5), (0.125,), (0.0625,))
+
+#: Neighbourhood of the tie-break between equally verified pushes, times the spacing.
+POOL_SPACING = 0.25
 
 #: A held wrench is balanced by all the contacts when the NNLS residual is below this
 #: (wrench scaled to unit length, moments divided by the largest lever arm).
@@ -143,19 +151,31 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
     strike_default = float(np.median(region_sizes)) if region_sizes else \
         float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
-    specs, made = [], []
-    for i in order:
-        cand = cands[i]
+    specs, made, chosen = [], [], []
+
+    def add(cand: Candidate, seed: Optional[PushPoint]) -> PushSpec:
         if mode == 'hold':
             magnitude = hold_force(part)
-        elif seeds[i] is not None:
-            magnitude = float(np.linalg.norm(seeds[i].impulse[:2]))
+        elif seed is not None:
+            magnitude = float(np.linalg.norm(seed.impulse[:2]))
         else:
             magnitude = strike_default
-        specs.append(PushSpec(np.asarray(cand.position), np.asarray(cand.direction),
-                              magnitude))
-        made.append(_push_point(cand, seeds[i], pose, mode, magnitude,
-                                scenario.problem.time_step))
+        chosen.append(cand)
+        made.append(_push_point(cand, seed, pose, mode, magnitude, scenario.problem.time_step))
+        return PushSpec(np.asarray(cand.position), np.asarray(cand.direction), magnitude)
+
+    for i in order:
+        specs.append(add(cands[i], seeds[i]))
+    cones = {v: (d[0], d[-1]) for v, d in vertex_directions(
+        boundary, scenario.pusher.friction, 2)} if boundary.kind == 'polygon' else {}
+
+    def neighbours(i: int, round_: int) -> List[PushSpec]:
+        out = []
+        for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
+            if seated_balance(boundary, fixels, near)[0]:
+                out.append(add(near, None))
+        return out
+
     tol = scenario.execution.seat_tolerance * float(boundary.scale)
 
     def report(checked, total, done, planned, stats):
@@ -169,11 +189,69 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     run = verify_pushes(part, fixels, specs, verify.rollouts, verify.pose_uncertainty,
                         verify.friction_uncertainty, mode, tol, verify.candidates,
                         seed=verify.seed, progress=report, should_stop=should_stop,
-                        deadline=deadline)
-    ranked = _ranked(made, run.stats, tol)
+                        deadline=deadline, neighbours=neighbours,
+                        pool_radius=POOL_SPACING * boundary.perimeter / 64)
+    ranked = _ranked(made, run.stats, tol, run.pooled)
     return VerifiedPushes(points=tuple(ranked), cancelled=run.cancelled,
-                          budget_reached=run.budget_reached, candidates=len(cands),
+                          budget_reached=run.budget_reached,
+                          candidates=len(cands) + len(made) - len(order),
                           screened=len(run.stats), rollouts=run.rollouts_done)
+
+
+def push_spec(scenario, point: PushPoint) -> PushSpec:
+    """Return the :class:`PushSpec` of a (ranked or verified) push of ``scenario``."""
+    part = scenario.problem.part
+    pose = np.asarray(part.pose, dtype=float)
+    rot, _ = pose_matrix(pose)
+    local = rot.T @ (np.asarray(point.position, dtype=float) - pose[:2])
+    direction = rot.T @ np.asarray(point.direction, dtype=float)
+    if scenario.execution.mode == 'hold':
+        magnitude = hold_force(part)
+    else:
+        magnitude = float(np.linalg.norm(np.asarray(point.impulse)[:2]))
+    return PushSpec(local, direction / np.linalg.norm(direction), magnitude)
+
+
+def _nearby(boundary, cand: Candidate, steps: Sequence[float], cones: dict
+            ) -> List[Candidate]:
+    """Candidates near ``cand``: moved along the boundary, or a vertex push turned."""
+    out = []
+    if cand.source == 'vertex':
+        lo, hi = cones.get(cand.segment, (None, None))
+        if lo is None:
+            return out
+        a_lo, a_hi = math.atan2(lo[1], lo[0]), math.atan2(hi[1], hi[0])
+        width = (a_hi - a_lo + math.pi) % (2 * math.pi) - math.pi
+        base = math.atan2(cand.direction[1], cand.direction[0])
+        for step in steps:
+            for sign in (-1.0, 1.0):
+                angle = base + sign * step * width
+                offset = (angle - a_lo + math.pi) % (2 * math.pi) - math.pi
+                if 0.0 <= offset / width <= 1.0 if width else False:
+                    out.append(Candidate(cand.position, (math.cos(angle), math.sin(angle)),
+                                         cand.segment, cand.tau, 'vertex'))
+        return out
+    spacing = boundary.perimeter / 64
+    lengths = boundary.segment_lengths()
+    normal = boundary.inward_normal(cand.segment, cand.tau)[0]
+    turn = math.atan2(float(normal[0] * cand.direction[1] - normal[1] * cand.direction[0]),
+                      float(np.dot(normal, cand.direction)))
+    for step in steps:
+        for sign in (-1.0, 1.0):
+            seg, tau = cand.segment, cand.tau + sign * step * spacing / lengths[cand.segment]
+            if tau > 1.0:
+                seg, tau = (seg + 1) % boundary.n_segments, tau - 1.0
+            elif tau < 0.0:
+                seg, tau = (seg - 1) % boundary.n_segments, tau + 1.0
+            tau = min(max(tau, 0.0), 1.0)
+            point = boundary.evaluate(seg, tau)[0]
+            n = boundary.inward_normal(seg, tau)[0]
+            if not np.all(np.isfinite(n)):
+                continue
+            c, s = math.cos(turn), math.sin(turn)
+            direction = (c * n[0] - s * n[1], s * n[0] + c * n[1])
+            out.append(Candidate(point, direction, seg, tau, 'boundary'))
+    return out
 
 
 def _match_seed(cand: Candidate, points: Sequence[PushPoint], pose: np.ndarray
@@ -185,16 +263,15 @@ def _match_seed(cand: Candidate, points: Sequence[PushPoint], pose: np.ndarray
     return None
 
 
-def _ranked(made: Sequence[PushPoint], stats, tol: float) -> List[PushPoint]:
-    out = []
+def _ranked(made: Sequence[PushPoint], stats, tol: float,
+            pooled: Sequence[float] = ()) -> List[PushPoint]:
+    out, keys = [], []
     for k, point in enumerate(made):
         if k < len(stats) and stats[k].n:
-            out.append(replace(point, **summarize(stats[k], tol)))
-        else:
-            out.append(point)
-
-    def key(p: PushPoint):
-        lower = -1.0 if math.isnan(p.success_lower) else p.success_lower
-        rate = -1.0 if math.isnan(p.success_rate) else p.success_rate
-        return (-lower, -rate, -p.rollouts)
-    return sorted(out, key=key)
+            point = replace(point, **summarize(stats[k], tol))
+        out.append(point)
+        lower = -1.0 if math.isnan(point.success_lower) else point.success_lower
+        near = pooled[k] if k < len(pooled) and not math.isnan(pooled[k]) else -1.0
+        keys.append((-lower, -near, -point.rollouts))
+    order = sorted(range(len(out)), key=lambda k: keys[k])
+    return [out[k] for k in order]

@@ -178,12 +178,35 @@ def test_cli_missing_file_exits_2(tmp_path):
 def test_verify_reports_both_simulations_and_writes_an_animation(tmp_path, capsys):
     gif = tmp_path / 'motion.gif'
     code = main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '1', '--substeps', '40',
-                 '--animate', str(gif)])
+                 '--engine', 'multistep', '--animate', str(gif)])
     out = capsys.readouterr().out
     assert code in (0, 3)
     assert ('NOT seated' in out.split('multi-step')[1]) == (code == 3)
     assert 'one-step model (eq 16): seated' in out
     assert gif.read_bytes()[:6] in (b'GIF87a', b'GIF89a')
+
+
+def test_verify_in_mujoco_prints_the_outcome_and_animates_the_held_push(tmp_path, capsys):
+    gif = tmp_path / 'held.gif'
+    code = main(['verify', str(SCENARIOS / 'verified' / 'rectangle_fixels.yaml'),
+                 '--animate', str(gif)])
+    out = capsys.readouterr().out
+    assert 'verified: seats in' in out
+    line = next(t for t in out.splitlines() if 'MuJoCo (hold' in t)
+    assert ('NOT seated' in line) == (code == 3)
+    assert code == 0 and 'seated and at rest' in line
+    assert gif.read_bytes()[:6] in (b'GIF87a', b'GIF89a')
+
+
+def test_verify_in_mujoco_explains_a_failure(capsys):
+    # today's third push on the bracket, held from the start pose, in MuJoCo
+    code = main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '3'])
+    out = capsys.readouterr().out
+    line = next(t for t in out.splitlines() if 'MuJoCo (hold' in t)
+    assert code == 3
+    assert 'NOT seated: jammed: contacts 2, 3 hold, gap 1 open' in line
+    gap = float(line.split('end gaps (')[1].split(',')[0])
+    assert gap > 0.00125       # the open gap it names is open beyond the tolerance
 
 
 def test_verify_rejects_a_push_index_out_of_range(capsys):
