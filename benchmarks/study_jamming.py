@@ -35,6 +35,35 @@ def predict(points, normals, friction, wrench) -> str:
     return 'seat' if can_hold(points, normals, friction, wrench) else 'escape'
 
 
+def jam_friction_share(points, normals, friction, wrench, steps: int = 20) -> float:
+    """Return the smallest s in [0, 1] with a jam at friction s * mu (bisection; 1 if none)."""
+    friction = np.asarray(friction, dtype=float)
+    if jamming_subset(points, normals, friction, wrench) is None:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    if jamming_subset(points, normals, 0.0 * friction, wrench) is not None:
+        return 0.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if jamming_subset(points, normals, mid * friction, wrench) is None:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def shares(title: str, values, outcomes) -> None:
+    """Print the jam friction shares of the predicted jams, by outcome."""
+    by = {}
+    for v, k in zip(values, outcomes):
+        if v is not None:
+            by.setdefault(k == 'seated', []).append(v)
+    text = '; '.join(f'{"seated" if key else "not seated"}: '
+                     + ' '.join(f'{v:.2f}' for v in sorted(vals))
+                     for key, vals in sorted(by.items(), reverse=True))
+    print(f'  {title}: friction share a jam needs (s: jam at s * mu) -- {text}')
+
+
 def table(title: str, pairs) -> None:
     """Print a confusion table of (predicted class, outcome) pairs."""
     count = Counter(pairs)
@@ -72,16 +101,25 @@ def main() -> None:
         start_contacts = {n: contacts_at(part.boundary, scenario.fixels, start, n)
                           for n in ('fixel', 'surface')}
         rows = data['rows']
-        pred_seated, pred_start = [], {'fixel': [], 'surface': []}
+        pred_seated, pred_start, share = [], {'fixel': [], 'surface': []}, []
+        pred_turning = []
         for row in rows:
             cand = Candidate(np.array(row['position']), np.array(row['direction']),
                              row['segment'], row['tau'], row['source'])
-            pred_seated.append(predict(*seated_contacts, held_wrench(cand)))
+            # as simulated: the wrench fixed in the fixture frame at its start value
+            wrench = held_wrench(cand, start)
+            pred_seated.append(predict(*seated_contacts, wrench))
+            pred_turning.append(predict(*seated_contacts, held_wrench(cand)))
+            share.append(jam_friction_share(*seated_contacts, wrench)
+                         if pred_seated[-1] == 'jam' else None)
             for n, contacts in start_contacts.items():
-                pred_start[n].append(predict(*contacts, held_wrench(cand, start)))
+                pred_start[n].append(predict(*contacts, wrench))
         print(f'\n## {data["scenario"]}: {len(rows)} candidates')
-        table('at the seated contacts vs MuJoCo',
+        table('at the seated contacts, wrench as simulated (fixed at its start value) vs MuJoCo',
               zip(pred_seated, (r['mujoco'] for r in rows)))
+        shares('MuJoCo', share, (r['mujoco'] for r in rows))
+        table('at the seated contacts, wrench turned with the part to the goal vs MuJoCo',
+              zip(pred_turning, (r['mujoco'] for r in rows)))
         table('at the start contacts (fixel normals) vs MuJoCo',
               zip(pred_start['fixel'], (r['mujoco'] for r in rows)))
         table('at the start contacts (surface normals) vs MuJoCo',
@@ -92,6 +130,7 @@ def main() -> None:
               ((pred_seated[i], rows[i]['fixel']) for i in simulated))
         table('at the seated contacts vs multistep (surface normal)',
               ((pred_seated[i], rows[i]['surface']) for i in simulated))
+        shares('multistep, surface normal', share, (r['surface'] for r in rows))
 
 
 if __name__ == '__main__':

@@ -22,8 +22,9 @@ from seating_planner.model import contact_jacobians, cross2, Fixel
 
 #: A subset balances the wrench when the L1 residual of the best balance is at
 #: most this (the wrench scaled to unit length, the moment divided by the
-#: largest lever arm).
-BALANCE_TOLERANCE = 1e-9
+#: largest lever arm).  HiGHS works to a feasibility tolerance of 1e-7 and
+#: drops matrix entries below 1e-9, so a tighter value would not be honoured.
+BALANCE_TOLERANCE = 1e-7
 
 #: Most contacts accepted (the test enumerates the 2^n subsets).
 MAX_CONTACTS = 12
@@ -211,6 +212,40 @@ def jamming_subset(points: npt.ArrayLike, normals: npt.ArrayLike, friction: npt.
     return None
 
 
+def jam_friction_share(points: npt.ArrayLike, normals: npt.ArrayLike,
+                       friction: npt.ArrayLike, wrench: npt.ArrayLike,
+                       tol: float = 1e-6) -> Optional[float]:
+    r"""
+    Return the least share of the friction with which a proper subset holds a wrench.
+
+    .. math::
+
+        s^* = \min \{ s \in [0, 1] : \text{jamming\_subset}(\ldots, s\,\mu, w)
+              \ne \text{None} \}
+
+    found by bisection to ``tol`` (the subsets' cones grow with :math:`s`, so
+    the set of such :math:`s` is an interval up to 1).  0 means the jam needs
+    no friction (a geometric jam); a value near 1 means it needs nearly all
+    of it, so a part still sliding when it reaches those contacts may not
+    stop there.  None when no proper subset holds the wrench at full friction.
+    Arguments as :func:`jamming_subset`.
+    """
+    _prepare(points, normals, friction, wrench)         # validates
+    mu = np.broadcast_to(np.asarray(friction, dtype=float), (len(np.asarray(points)),))
+    if jamming_subset(points, normals, mu, wrench) is None:
+        return None
+    if jamming_subset(points, normals, 0.0 * mu, wrench) is not None:
+        return 0.0
+    lo, hi = 0.0, 1.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if jamming_subset(points, normals, mid * mu, wrench) is None:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
 def held_wrench(candidate, pose: npt.ArrayLike = (0.0, 0.0, 0.0),
                 force: float = 1.0) -> np.ndarray:
     r"""
@@ -281,13 +316,17 @@ def contacts_at(boundary: Boundary, fixels: Sequence[Fixel],
 
 
 def predict_jam(boundary: Boundary, fixels: Sequence[Fixel], candidate,
-                pose: npt.ArrayLike = (0.0, 0.0, 0.0),
-                normal: str = 'fixel') -> Optional[Tuple[int, ...]]:
+                pose: npt.ArrayLike = (0.0, 0.0, 0.0), normal: str = 'fixel',
+                wrench_pose: Optional[npt.ArrayLike] = None) -> Optional[Tuple[int, ...]]:
     """
     Return :func:`jamming_subset` for a candidate at the fixels' contacts at ``pose``.
 
     ``pose`` defaults to the seated pose; the contacts and the choice of
-    normal are those of :func:`contacts_at`, the wrench :func:`held_wrench`.
+    normal are those of :func:`contacts_at`, the wrench :func:`held_wrench`
+    at ``wrench_pose`` (default ``pose``).  A push held fixed in the fixture
+    frame from the start pose (as the MuJoCo and multistep rollouts apply it)
+    is ``wrench_pose=start``.
     """
     points, normals, friction = contacts_at(boundary, fixels, pose, normal)
-    return jamming_subset(points, normals, friction, held_wrench(candidate, pose))
+    at = pose if wrench_pose is None else wrench_pose
+    return jamming_subset(points, normals, friction, held_wrench(candidate, at))

@@ -11,7 +11,8 @@ import pytest
 from scipy.optimize import nnls
 from seating_planner.candidates import Candidate
 from seating_planner.errors import InvalidInputError
-from seating_planner.jamming import can_hold, held_wrench, jamming_subset, predict_jam
+from seating_planner.jamming import (
+    can_hold, held_wrench, jam_friction_share, jamming_subset, predict_jam)
 from seating_planner.scenario import load_scenario
 
 
@@ -137,9 +138,11 @@ def test_lp_answer_matches_an_nnls_oracle(problem):
     for k in range(1, n):
         for subset in itertools.combinations(range(n), k):
             res = _nnls_residual(generators[:, np.isin(owner, subset)], target)
-            if 1e-7 < res < 1e-4:
-                return                  # on the edge of a cone: either answer is right
-            if res <= 1e-7 and expect is None:
+            # the LP accepts an L1 residual to 1e-7: L2 below 1e-9 is inside for both,
+            # above 1e-5 outside for both; between, on the edge of a cone, either is right
+            if 1e-9 < res < 1e-5:
+                return
+            if res <= 1e-9 and expect is None:
                 expect = subset
     assert jamming_subset(points, normals, mu, wrench) == expect
 
@@ -176,3 +179,31 @@ def test_bad_input_names_the_field(args, field):
     with pytest.raises(InvalidInputError) as info:
         jamming_subset(*args)
     assert info.value.field == field
+
+
+@pytest.mark.parametrize('mu', [0.15, 0.2, 0.5])
+def test_wedge_jam_needs_the_friction_share_tan_beta_over_mu(mu):
+    """The wedge holds from mu' = tan(beta) = 0.1 on: share 0.1 / mu of the friction."""
+    points, normals = _wedge(math.atan(0.1))
+    share = jam_friction_share(points, normals, mu, (0.0, -1.0, 0.0), tol=1e-9)
+    assert share == pytest.approx(0.1 / mu, abs=1e-5)   # the LP accepts residuals to 1e-7
+
+
+def test_friction_share_of_a_geometric_jam_and_of_no_jam():
+    """The corner pair holds (-1, -1, 0) without friction: 0; the frictionless fixture: None."""
+    assert jam_friction_share(EXAMPLE2_POINTS, EXAMPLE2_NORMALS, 0.3, (-1.0, -1.0, 0.0)) == 0.0
+    points, normals = _wedge(math.atan(0.1))
+    assert jam_friction_share(points, normals, 0.05, (0.0, -1.0, 0.0)) is None
+
+
+def test_predict_jam_with_the_wrench_fixed_at_the_start_pose():
+    """Pushed down at (0, 1) from a turned start: the leftward share needs the floor friction."""
+    scenario = load_scenario(SCENARIOS / 'rectangle_fixels.yaml')
+    boundary = scenario.problem.part.boundary
+    down = Candidate(np.array([0.5, 1.0]), np.array([0.0, -1.0]), 2, 0.4, 'boundary')
+    # turned by -0.06 the push is (-sin 0.06, -cos 0.06): the floor pair holds it only with
+    # friction tan 0.06 = 0.06 < 0.1 of the floor fixels
+    start = (0.05, 0.06, -0.06)
+    assert predict_jam(boundary, scenario.fixels, down, wrench_pose=start) == (1, 2)
+    frictionless = [type(f)(f.position, f.normal, 0.0) for f in scenario.fixels]
+    assert predict_jam(boundary, frictionless, down, wrench_pose=start) is None
