@@ -228,7 +228,8 @@ def jam_friction_share(points: npt.ArrayLike, normals: npt.ArrayLike,
     no friction (a geometric jam); a value near 1 means it needs nearly all
     of it, so a part still sliding when it reaches those contacts may not
     stop there.  None when no proper subset holds the wrench at full friction.
-    Arguments as :func:`jamming_subset`.
+    Arguments as :func:`jamming_subset`.  On the shipped scenarios it does not
+    separate seating from jamming pushes (``benchmarks/study_jamming.py``).
     """
     _prepare(points, normals, friction, wrench)         # validates
     mu = np.broadcast_to(np.asarray(friction, dtype=float), (len(np.asarray(points)),))
