@@ -49,6 +49,10 @@ MAX_SCREENED = 48
 #: screened pushes get neighbours in each round.
 REFINE_ROUNDS = 3
 REFINE_TOP = 3
+#: Confirmation: this many of the best fully verified pushes get N more rollouts on
+#: fresh draws (2 N in all), so that the top push is chosen, and its rate claimed,
+#: on more than the N rollouts it may have been lucky on.
+CONFIRM_TOP = 4
 #: Directions within this [rad] count as the same in the neighbourhood tie-break.
 POOL_ANGLE = 0.05
 #: Redraws allowed per perturbed start before giving up.
@@ -71,7 +75,7 @@ class VerifyProgress:
     candidates_total : int
         Candidates in the verification (screened ones included).
     rollouts_done, rollouts_total : int
-        Rollouts finished, and planned for both stages.
+        Rollouts finished, and planned for all stages (an upper bound).
     best : PushPoint or None
         Best push so far by ``success_lower`` (None before the first finishes).
 
@@ -468,8 +472,10 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
     the order given).  Then, for :data:`REFINE_ROUNDS` rounds, the
     :data:`REFINE_TOP` best screened pushes get their ``neighbours`` screened
     too (a local search: seat rates change within millimetres along a
-    boundary).  Finally the ``keep`` best by Wilson lower bound (then by
-    seated count, then by order) get the remaining rollouts.  Rollout j of
+    boundary).  Then the ``keep`` best by Wilson lower bound get the
+    remaining rollouts, and the :data:`CONFIRM_TOP` best of those N more on
+    fresh draws (against the winner's curse of picking the best of many
+    noisy rates).  Rollout j of
     every push starts from the same perturbed draw j.  Ties of the bound are
     broken by the pooled seat rate of the push and its neighbours (points
     within ``pool_radius``, directions within :data:`POOL_ANGLE`): on the same
@@ -519,13 +525,14 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
     run = VerificationRun(stats=stats, specs=specs)
     if not count:
         return run
-    draws = draw_perturbations(part, fixels, rollouts, pose_uncertainty,
-                               friction_uncertainty, seed)
+    confirm = min(CONFIRM_TOP, keep, count) if count > 1 else 0
+    draws = draw_perturbations(part, fixels, rollouts * (2 if confirm else 1),
+                               pose_uncertainty, friction_uncertainty, seed)
     screen = min(rollouts, SCREEN_ROLLOUTS) if count > keep else rollouts
     screening = count > keep
     refine = REFINE_ROUNDS if screening and neighbours is not None else 0
     planned = (count + refine * REFINE_TOP * 4) * screen + \
-        (min(keep, count) * (rollouts - screen) if screening else 0)
+        (min(keep, count) * (rollouts - screen) if screening else 0) + confirm * rollouts
     finished = [0]
 
     def halt() -> bool:
@@ -560,10 +567,10 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                 progress(sum(s.n >= last for s in stats), len(stats), finished[0], planned,
                          stats)
 
-        def best(limit: int) -> List[int]:
+        def best(limit: int, least: int = 0) -> List[int]:
             pooled = pooled_rates(specs, stats, pool_radius)
-            order = sorted(range(len(stats)), key=lambda i: (
-                -_lower(stats[i]), -pooled[i], i))
+            order = sorted((i for i in range(len(stats)) if stats[i].n >= least),
+                           key=lambda i: (-_lower(stats[i]), -pooled[i], i))
             return order[:limit]
 
         stage(range(count), 0, screen)
@@ -580,6 +587,8 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
             stage(range(first, len(specs)), 0, screen)
         if screening and rollouts > screen and not (run.cancelled or run.budget_reached):
             stage(sorted(best(keep)), screen, rollouts)
+        if confirm and not (run.cancelled or run.budget_reached):
+            stage(sorted(best(confirm, least=rollouts)), rollouts, 2 * rollouts)
     run.rollouts_done = finished[0]
     run.pooled = pooled_rates(specs, stats, pool_radius)
     return run

@@ -169,10 +169,16 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     cones = {v: (d[0], d[-1]) for v, d in vertex_directions(
         boundary, scenario.pusher.friction, 2)} if boundary.kind == 'polygon' else {}
 
+    dedup = 1e-9 * float(boundary.scale)
+
+    def known(cand: Candidate) -> bool:
+        return any(np.linalg.norm(c.position - cand.position) <= dedup and
+                   float(np.dot(c.direction, cand.direction)) >= 1.0 - 1e-12 for c in chosen)
+
     def neighbours(i: int, round_: int) -> List[PushSpec]:
         out = []
         for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
-            if seated_balance(boundary, fixels, near)[0]:
+            if not known(near) and seated_balance(boundary, fixels, near)[0]:
                 out.append(add(near, None))
         return out
 

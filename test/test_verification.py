@@ -271,9 +271,9 @@ def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
     lowers = [p.success_lower for p in points if p.rollouts]
     assert lowers == sorted(lowers, reverse=True)
     top = points[0]
-    assert top.rollouts == 32
+    assert top.rollouts == 64       # N, then N more on fresh draws (confirmation)
     assert top.success_lower == pytest.approx(
-        wilson_lower(round(top.success_rate * 32), 32))
+        wilson_lower(round(top.success_rate * 64), 64))
     assert top.execution == 'hold' and top.hold_time > 0
     np.testing.assert_allclose(np.linalg.norm(top.force), hold_force(scenario.problem.part))
     np.testing.assert_allclose(top.force / np.linalg.norm(top.force), top.direction)
