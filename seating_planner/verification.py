@@ -194,8 +194,13 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
     r"""
     Draw n perturbed starts: pose :math:`q_0 + U(\pm u)`, friction :math:`\mu_i (1 + U(\pm f))`.
 
-    A pose that puts a fixel inside the part is redrawn (up to
-    :data:`MAX_REDRAWS` times per start).  Deterministic for a seed.
+    The uniform draws are a scrambled Sobol sequence in the ``3 + k``
+    dimensions (randomised quasi-Monte Carlo: each draw is uniform, and a
+    seat rate estimated from them varies less between seeds than from
+    independent draws, so that choosing the best of many pushes on the same
+    draws overfits them less).  A pose that puts a fixel inside the part is
+    skipped for the next point of the sequence (at most :data:`MAX_REDRAWS`
+    points per start).  Deterministic for a seed.
 
     Raises
     ------
@@ -203,24 +208,30 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
         No admissible pose found (``verify.pose_uncertainty``).
 
     """
-    rng = np.random.default_rng(seed)
+    from scipy.stats import qmc
     u = np.asarray(pose_uncertainty, dtype=float)
     base = np.asarray(part.pose, dtype=float)
     positions = np.array([f.position for f in fixels], dtype=float)
     mu = np.array([f.friction for f in fixels], dtype=float)
-    poses = np.empty((n, 3))
-    for j in range(n):
-        for _ in range(MAX_REDRAWS):
-            pose = base + rng.uniform(-1.0, 1.0, 3) * u
-            inside = to_part(pose, positions)
-            if not any(part.boundary.contains(p) for p in inside):
-                break
-        else:
+    sampler = qmc.Sobol(d=3 + len(fixels), scramble=True, seed=np.random.default_rng(seed))
+    block = 1 << max(1, int(math.ceil(math.log2(max(n, 2)))))
+    accepted: List[np.ndarray] = []
+    tried = 0
+    while len(accepted) < n:
+        if tried >= MAX_REDRAWS * max(n, 1):
             raise InvalidInputError(
                 f'no start pose within the uncertainty keeps every fixel outside the part '
-                f'after {MAX_REDRAWS} draws', field='verify.pose_uncertainty')
-        poses[j] = pose
-    scale = 1.0 + rng.uniform(-1.0, 1.0, (n, len(fixels))) * float(friction_uncertainty)
+                f'after {tried} draws', field='verify.pose_uncertainty')
+        for x in 2.0 * sampler.random(block) - 1.0:
+            pose = base + x[:3] * u
+            if not any(part.boundary.contains(p) for p in to_part(pose, positions)):
+                accepted.append(x)
+                if len(accepted) == n:
+                    break
+        tried += block
+    draws = np.array(accepted).reshape(n, 3 + len(fixels))
+    poses = base + draws[:, :3] * u
+    scale = 1.0 + draws[:, 3:] * float(friction_uncertainty)
     return Perturbations(poses=poses, friction=np.maximum(mu * scale, 0.0))
 
 

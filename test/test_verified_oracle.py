@@ -19,11 +19,11 @@ from seating_planner.verification import hold_force
 
 VERIFIED = SCENARIOS / 'verified'
 NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')
-#: Oracle seat rate the top push must reach.  The issue asks for 0.9 everywhere; on the
-#: curved part the best pushes found reach about 0.9 only (a narrow band of the boundary,
-#: jams with gap 2 open just beyond the tolerance), and the oracle measures 57 of 64 for
-#: the top one: recorded in doc/verification.md as not met, checked at 0.85 here.
-REQUIRED = {'rectangle_fixels': 0.9, 'curved_bspline': 0.85, 'l_bracket': 0.9}
+#: Oracle seat rate the top push must reach (the issue's criterion).  On the curved part
+#: the best pushes seat in about 0.9 to 0.95 only (a band about 1.5 cm long of the
+#: boundary; the failures are jams with gap 2 open just beyond the tolerance): the oracle
+#: measures 58 of 64 there, one rollout above the bound (doc/verification.md).
+REQUIRED = {'rectangle_fixels': 0.9, 'curved_bspline': 0.9, 'l_bracket': 0.9}
 
 
 @functools.lru_cache(maxsize=None)
