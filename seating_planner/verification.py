@@ -11,7 +11,7 @@ Wilson lower bound, and are ranked by the bound.  See ``doc/verification.md``.
 """
 
 from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 import math
 import time
 from typing import Callable, List, Optional, Sequence, Tuple
@@ -668,8 +668,3 @@ def simulate_push(part: Part, fixels: Sequence[Fixel], spec: PushSpec, mode: str
     with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=1) as engine:
         outcomes, paths = engine.run([(spec, 0, start, mu)], record=True)
     return outcomes[0], paths[0]
-
-
-def with_verification(point, summary: dict):
-    """Return the PushPoint ``point`` with the fields of :func:`summarize` set."""
-    return replace(point, **summary)

@@ -279,3 +279,36 @@ def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
     np.testing.assert_allclose(top.force / np.linalg.norm(top.force), top.direction)
     assert top.source in ('region', 'boundary', 'vertex')
     assert {p.source for p in points} - {'region', 'boundary', 'vertex'} == set()
+
+
+def test_too_few_rollouts_to_show_a_robust_push_says_so():
+    # with one rollout (and one more to confirm) the Wilson bound of a push that always
+    # seats is 0.34 < 0.5: no push can be shown robust, and the plan says so plainly
+    scenario = load_scenario(VERIFIED / 'l_bracket.yaml')
+    few = replace(scenario, verify=replace(scenario.verify, rollouts=1, candidates=2))
+    result = Planner().plan(few)
+    assert result.verified and result.status == 'no_robust_push'
+    assert 'no robust push: the best seats in' in result.message
+    top = result.push_points[0]
+    assert top.rollouts <= 2 and top.success_lower < 0.5
+    assert f'{top.success_lower:.2f} < 0.5' in result.message
+
+
+def test_json_has_the_verification_fields(tmp_path, capsys):
+    import json
+    from seating_planner.cli import main
+    doc = yaml.safe_load((VERIFIED / 'rectangle_fixels.yaml').read_text(encoding='utf-8'))
+    doc['verify'].update(rollouts=4, candidates=2)
+    path = tmp_path / 'few.yaml'
+    path.write_text(yaml.safe_dump(doc), encoding='utf-8')
+    assert main(['plan', str(path), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['verified'] is True and out['verification_cancelled'] is False
+    top = out['push_points'][0]
+    for key in ('execution', 'force', 'hold_time', 'success_rate', 'success_lower',
+                'rollouts', 'outcome', 'source'):
+        assert key in top
+    assert top['execution'] == 'hold' and len(top['force']) == 2
+    assert top['rollouts'] >= 4 and 0.0 <= top['success_rate'] <= 1.0
+    unverified = [p for p in out['push_points'] if p['rollouts'] == 0]
+    assert all(p['success_rate'] is None and p['outcome'] == '' for p in unverified)
