@@ -148,10 +148,31 @@ def format_summary(result: PlanResult) -> str:
             lines.append(f'  {k + 1:>2} {_fmt(p.position):<20} {_fmt(p.direction):<20} '
                          f'{p.min_impulse:8.4f} {t_max:>8} {p.angular_margin:6.3f} '
                          f'{log_tol:>6} {p.position_tolerance:7.3f} {p.score:6.3f}')
+    if result.verified:
+        lines += _verified_lines(result)
     lines.append('')
     lines.append('Timings: ' + ', '.join(
         f'{k} {v * 1e3:.3f} ms' for k, v in result.timings.items()))
     return '\n'.join(lines)
+
+
+def _verified_lines(result: PlanResult) -> List[str]:
+    """Return the verified pushes of ``format_summary``: what to do, and how reliably."""
+    v = result.scenario.verify
+    lines = ['', f'Verified pushes ({result.scenario.execution.mode}; {v.rollouts} rollouts '
+             f'per push, pose +-{_fmt(v.pose_uncertainty)}, friction +-'
+             f'{v.friction_uncertainty:.0%}; best success_lower first):',
+             f'  {"#":>2} {"source":<8} {"position":<18} {"direction":<18} {"force [N]":>9} '
+             f'{"hold [s]":>8} {"rate":>5} {"lower":>5} {"n":>3}  outcome']
+    for k, p in enumerate(result.push_points):
+        if not p.rollouts:
+            continue
+        force = np.linalg.norm(p.force) if p.execution == 'hold' else math.nan
+        lines.append(f'  {k + 1:>2} {p.source:<8} {_fmt(p.position)[:18]:<18} '
+                     f'{_fmt(p.direction)[:18]:<18} {force:9.4g} {p.hold_time:8.3f} '
+                     f'{p.success_rate:5.2f} {p.success_lower:5.2f} {p.rollouts:>3}  '
+                     f'{p.outcome}')
+    return lines
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -156,3 +156,60 @@ def build_mujoco_model(boundary, mass: float, inertia: float,
     geoms = tuple(int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f'fixel{k}'))
                   for k in range(len(fixels)))
     return PartModel(model=model, fixel_geoms=geoms, outline=poly)
+
+
+def outline_gaps(poly: np.ndarray, pose: Sequence[float], positions: np.ndarray,
+                 normals: np.ndarray) -> np.ndarray:
+    r"""
+    Return the fixels' gaps to the modelled outline placed at ``pose``.
+
+    The gap of fixel i is the smallest :math:`s \ge 0` with
+    :math:`o_i + s \hat n_i` on the outline, or, when :math:`o_i` is inside
+    it (odd crossing number), minus the smallest :math:`s \ge 0` with
+    :math:`o_i - s \hat n_i` on it (the penetration).  NaN when the ray
+    misses.  The outline is the polygon the physics sees, so the gaps are
+    those of the simulated contacts (a B-spline's chord error included).
+
+    Parameters
+    ----------
+    poly : numpy.ndarray
+        ``(e, 2)`` closed outline, part frame.
+    pose : sequence of float
+        ``(x, y, theta)``.
+    positions, normals : numpy.ndarray
+        ``(k, 2)`` fixels, fixture frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k,)`` [m].
+
+    """
+    c, s = float(np.cos(pose[2])), float(np.sin(pose[2]))
+    rot = np.array([[c, -s], [s, c]])
+    origin = (positions - np.asarray(pose[:2], dtype=float)) @ rot
+    direction = normals @ rot
+    a = poly[None, :, :]
+    e = (np.roll(poly, -1, axis=0) - poly)[None, :, :]
+    w = a - origin[:, None, :]
+    inside = _crossings(poly, origin) % 2 == 1
+    sign = np.where(inside, -1.0, 1.0)
+    d = direction[:, None, :] * sign[:, None, None]
+    den = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        dist = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / den
+        u = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / den
+    ok = (den != 0.0) & (u >= 0.0) & (u <= 1.0) & (dist >= 0.0)
+    best = np.where(ok, dist, np.inf).min(axis=1)
+    best[~np.isfinite(best)] = np.nan
+    return sign * best
+
+
+def _crossings(poly: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Crossings of the ray from each point along +x with the closed polygon, ``(k,)``."""
+    a, b = poly[None, :, :], np.roll(poly, -1, axis=0)[None, :, :]
+    y = points[:, None, 1]
+    straddle = (a[..., 1] > y) != (b[..., 1] > y)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        x = a[..., 0] + (y - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
+    return np.sum(straddle & (x > points[:, None, 0]), axis=1)

@@ -5,8 +5,9 @@ Each candidate push is simulated from N perturbed start poses and fixel
 frictions in the planar model of :mod:`seating_planner.mujoco_model`, held
 (a constant force) or struck (an impulse, then coasting), until the part is
 at rest, has left the fixture, or the time runs out; a rollout succeeds when
-the part ends seated and at rest.  Pushes get a success rate and its 95 %
-Wilson lower bound, and are ranked by the bound.  See ``doc/verification.md``.
+the part ends seated and at rest (gaps against the modelled outline).  Pushes
+get a success rate and its 95 % Wilson lower bound, and are ranked by the
+bound.  See ``doc/verification.md``.
 :mod:`mujoco` is imported only when a verification runs.
 """
 
@@ -21,7 +22,6 @@ import numpy as np
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import cross2, to_part
 from seating_planner.model import Fixel, Part
-from seating_planner.multistep import fixel_state
 
 #: Time scale of a held push [s]: the force is ``m * size / HOLD_TIME_SCALE**2``, which
 #: moves a free part by half its size in one time scale (a held push from rest is
@@ -276,7 +276,7 @@ class RolloutEngine:
         """Compile the model and start the thread pool."""
         import mujoco
         from mujoco import rollout
-        from seating_planner.mujoco_model import build_mujoco_model
+        from seating_planner.mujoco_model import build_mujoco_model, outline_gaps
         self._mujoco = mujoco
         self.part = part
         self.fixels = tuple(fixels)
@@ -292,6 +292,10 @@ class RolloutEngine:
         self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.nstate = int(mujoco.mj_stateSize(self.model, self._spec))
         self.v_rest = REST_RTOL * self.size / HOLD_TIME_SCALE
+        positions = np.array([f.position for f in self.fixels], dtype=float)
+        normals = np.array([f.normal for f in self.fixels], dtype=float)
+        outline = self.built.outline
+        self.gaps = lambda pose: outline_gaps(outline, pose, positions, normals)
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -405,7 +409,7 @@ class RolloutEngine:
         resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))
         if not resting and not last:
             return None
-        gaps = fixel_state(self.part.boundary, pose, self.fixels).gaps
+        gaps = self.gaps(pose)
         if not resting:
             return RolloutOutcome('moving', t_end, gaps, pose.copy())
         fast = np.nonzero(speed >= self.v_rest)[0]

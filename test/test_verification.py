@@ -312,3 +312,22 @@ def test_json_has_the_verification_fields(tmp_path, capsys):
     assert top['rollouts'] >= 4 and 0.0 <= top['success_rate'] <= 1.0
     unverified = [p for p in out['push_points'] if p['rollouts'] == 0]
     assert all(p['success_rate'] is None and p['outcome'] == '' for p in unverified)
+
+
+def test_outline_gaps_agree_with_the_exact_geometry():
+    # the engine's vectorised gaps against the modelled outline, checked against the
+    # project's exact ray casting: equal on polygons, within the chord error on a B-spline
+    from seating_planner.mujoco_model import outline, outline_gaps
+    from seating_planner.multistep import fixel_state
+    rng = np.random.default_rng(3)
+    for name, atol in (('rectangle_fixels', 1e-12), ('l_bracket', 1e-12),
+                       ('curved_bspline', 1e-4)):
+        scenario = load_scenario(SCENARIOS / f'{name}.yaml')
+        boundary = scenario.problem.part.boundary
+        positions = np.array([f.position for f in scenario.fixels])
+        normals = np.array([f.normal for f in scenario.fixels])
+        for _ in range(50):
+            pose = scenario.problem.part.pose + rng.uniform(-0.05, 0.05, 3)
+            expected = fixel_state(boundary, pose, scenario.fixels).gaps
+            got = outline_gaps(outline(boundary), pose, positions, normals)
+            np.testing.assert_allclose(got, expected, atol=atol)
