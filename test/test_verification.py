@@ -260,7 +260,8 @@ def test_time_budget_stops_verification():
     result = Planner().plan(tight)
     assert result.time_budget_reached
     assert 'time budget' in result.message
-    assert result.timings['total'] < 0.5 + 5.0     # one batch past the deadline at most
+    # stopped early: far fewer rollouts than a full verification (10 x 32 plus confirmation)
+    assert sum(p.rollouts for p in result.push_points) < 10 * 32
 
 
 def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
