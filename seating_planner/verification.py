@@ -28,7 +28,7 @@ from seating_planner.model import Fixel, Part
 #: scale-free: force k F traces the same path as F with time scaled by 1 / sqrt(k)).
 HOLD_TIME_SCALE = 0.5
 #: Simulated time limit of a rollout [s].
-MAX_TIME = 12.0
+MAX_TIME = 5.0
 #: Steps simulated between two checks of the rollouts (0.25 s at 1 ms).
 CHUNK_STEPS = 250
 #: A part is at rest when every point within the part size moves slower than this,
@@ -36,10 +36,13 @@ CHUNK_STEPS = 250
 REST_RTOL = 2e-4
 #: Steps at the end of a chunk over which the part must stay at rest.
 REST_STEPS = 50
-#: A part that moved further than this times its size, or turned by more than
-#: LEAVE_ANGLE [rad], has left the fixture.
-LEAVE_RTOL = 0.5
-LEAVE_ANGLE = 0.5
+#: A part has left the fixture when it is farther from the goal pose (the origin of the
+#: fixture frame) than LEAVE_FACTOR times its start distance plus LEAVE_RTOL times its
+#: size, or turned from the goal by more than LEAVE_FACTOR times its start angle plus
+#: LEAVE_ANGLE [rad]: a held push that seats brings the part towards the goal.
+LEAVE_FACTOR = 2.0
+LEAVE_RTOL = 0.05
+LEAVE_ANGLE = 0.05
 #: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
 #: get the full number).
 SCREEN_ROLLOUTS = 8
@@ -402,8 +405,9 @@ class RolloutEngine:
     def _classify(self, traj: np.ndarray, start: np.ndarray, t_end: float, last: bool,
                   dt: float) -> Optional[RolloutOutcome]:
         pose = traj[-1, 1:4]
-        moved = float(np.hypot(*(pose[:2] - start[:2])))
-        if moved > LEAVE_RTOL * self.size or abs(pose[2] - start[2]) > LEAVE_ANGLE:
+        far = float(np.hypot(*pose[:2])) > LEAVE_FACTOR * float(np.hypot(*start[:2])) + \
+            LEAVE_RTOL * self.size
+        if far or abs(pose[2]) > LEAVE_FACTOR * abs(start[2]) + LEAVE_ANGLE:
             return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy())
         speed = self._speed(traj)
         resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))

@@ -200,8 +200,14 @@ def test_a_push_that_turns_the_part_away_has_left_the_fixture():
     spec = PushSpec(np.array([-0.9, 1.0]), np.array([0.0, -1.0]), hold_force(part))
     outcome, poses = simulate_push(part, fixels, spec, 'hold', 1.5e-3)
     assert outcome.kind == 'left'
-    moved = np.hypot(*(poses[-1, :2] - part.pose[:2]))
-    assert moved > 0.5 * part.boundary.scale or abs(poses[-1, 2] - part.pose[2]) > 0.5
+    # it ends well away from the goal (the origin): more than twice as far, or turned
+    # more than twice as much, as at the start, and no fixel touches it
+    end, start = poses[-1], part.pose
+    assert (np.hypot(*end[:2]) > 2 * np.hypot(*start[:2])
+            or abs(end[2]) > 2 * abs(start[2]))
+    sys.path.insert(0, str(ROOT / 'test'))
+    import mujoco_oracle
+    assert not np.any(mujoco_oracle.gaps(mujoco_oracle.read(RECTANGLE), end) <= 1.5e-3)
     assert describe_failure([outcome], 1.5e-3) == 'left the fixture (1 of 1 rollouts)'
 
 
