@@ -18,11 +18,13 @@ setup(
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/config/scenarios',
          sorted(glob('config/scenarios/*.yaml'))),
+        ('share/' + package_name + '/config/scenarios/verified',
+         sorted(glob('config/scenarios/verified/*.yaml'))),
     ],
     python_requires='>=3.11',
     install_requires=['numpy', 'scipy', 'osqp', 'PyYAML'],
     extras_require={
-        'verify': ['pymunk'],
+        'verify': ['pymunk', 'mujoco'],
         'plot': ['matplotlib'],
         # colcon runs pytest only for a package that declares it here (tests_require
         # is ignored by current setuptools); without it `colcon test` ran 0 tests.

@@ -1,0 +1,283 @@
+r"""
+Verified pushes for a plan: candidates over the whole boundary, screened and rolled out.
+
+The planner's ranked one-step pushes seed :func:`seating_planner.candidates.generate_candidates`
+(whole boundary, polygon vertices, friction-cone directions); candidates that
+cannot stay seated under their held wrench are dropped and those with a
+predicted jam (:mod:`seating_planner.jamming`) go last; the rest are verified
+in MuJoCo under uncertainty (:mod:`seating_planner.verification`) and ranked
+by the Wilson lower bound of their seat rate.  See ``doc/verification.md``.
+"""
+
+from dataclasses import dataclass, replace
+import math
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy.optimize import nnls
+
+from seating_planner.candidates import Candidate, generate_candidates, vertex_directions
+from seating_planner.geometry import pose_matrix, to_fixture
+from seating_planner.jamming import contacts_at, friction_cone_generators, jamming_subset
+from seating_planner.ranking import PushPoint
+from seating_planner.verification import (
+    hold_force, HOLD_TIME_SCALE, PushSpec, summarize, verify_pushes, VerifyProgress)
+
+#: Refinement steps: round k moves a push by REFINE_STEPS[k] times the candidate spacing
+#: (perimeter / 64) along the boundary each way, or turns a vertex push by that fraction
+#: of its normal cone.
+REFINE_STEPS = ((0.25, 0.5), (0.125,), (0.0625,))
+
+#: Neighbourhood of the tie-break between equally verified pushes, times the spacing.
+POOL_SPACING = 0.25
+
+#: A held wrench is balanced by all the contacts when the NNLS residual is below this
+#: (wrench scaled to unit length, moments divided by the largest lever arm).
+BALANCE_RTOL = 1e-7
+
+
+@dataclass(frozen=True)
+class VerifiedPushes:
+    """
+    What :func:`verify_plan` returns.
+
+    Attributes
+    ----------
+    points : tuple of PushPoint
+        Verified pushes, best ``success_lower`` first (then unverified ones).
+    cancelled, budget_reached : bool
+        How the verification ended.
+    candidates : int
+        Candidates generated; ``screened``: how many were rolled out.
+    rollouts : int
+        Rollouts run.
+
+    """
+
+    points: Tuple[PushPoint, ...]
+    cancelled: bool
+    budget_reached: bool
+    candidates: int
+    screened: int
+    rollouts: int
+
+
+def seated_balance(boundary, fixels, candidate: Candidate) -> Tuple[bool, bool]:
+    r"""
+    Return (stays seated, may jam) for a held candidate at the seated pose.
+
+    Stays seated: :math:`-w \in \mathrm{cone}` of all contacts' friction cones
+    (NNLS residual below :data:`BALANCE_RTOL`), with :math:`w` the held wrench
+    at the goal pose; may jam: a proper subset balances it
+    (:func:`seating_planner.jamming.jamming_subset`).
+    """
+    points, normals, friction = contacts_at(boundary, fixels)
+    d = np.asarray(candidate.direction, dtype=float)
+    p = np.asarray(candidate.position, dtype=float)
+    wrench = np.array([d[0], d[1], p[0] * d[1] - p[1] * d[0]])
+    lever = max(float(np.max(np.linalg.norm(points, axis=1))), 1e-300)
+    scale = np.array([1.0, 1.0, 1.0 / lever])
+    generators, _ = friction_cone_generators(points, normals, friction)
+    target = -wrench * scale
+    target /= np.linalg.norm(target)
+    _, residual = nnls(generators * scale[:, None], target)
+    stays = residual <= BALANCE_RTOL
+    jams = stays and jamming_subset(points, normals, friction, wrench) is not None
+    return bool(stays), bool(jams)
+
+
+def order_candidates(boundary, fixels, candidates: Sequence[Candidate]) -> List[int]:
+    """Return the candidates to verify: held-stable without a predicted jam, then with one."""
+    clean, jamming = [], []
+    for i, cand in enumerate(candidates):
+        stays, jams = seated_balance(boundary, fixels, cand)
+        if stays:
+            (jamming if jams else clean).append(i)
+    return clean + jamming
+
+
+def _push_point(cand: Candidate, seed: Optional[PushPoint], pose: np.ndarray, mode: str,
+                magnitude: float, h: float) -> PushPoint:
+    rot, _ = pose_matrix(pose)
+    position = to_fixture(pose, cand.position)
+    direction = rot @ cand.direction
+    r = position - pose[:2]
+    unit = np.array([direction[0], direction[1], r[0] * direction[1] - r[1] * direction[0]])
+    force = magnitude * direction if mode == 'hold' else np.full(2, math.nan)
+    if seed is not None:
+        return replace(seed, execution=mode, force=force, source='region')
+    impulse = magnitude * unit * (h if mode == 'hold' else 1.0)
+    nan = math.nan
+    return PushPoint(position=position, direction=direction, segment=cand.segment,
+                     tau=cand.tau, min_impulse=nan, max_impulse=nan, impulse=impulse,
+                     angular_margin=nan, magnitude_tolerance=nan, position_tolerance=nan,
+                     score=nan, execution=mode, force=force, source=cand.source)
+
+
+def verify_plan(scenario, points: Sequence[PushPoint], fixels,
+                progress: Optional[Callable[[VerifyProgress], None]] = None,
+                should_stop: Optional[Callable[[], bool]] = None,
+                deadline: Optional[float] = None) -> VerifiedPushes:
+    """
+    Generate, order and verify candidate pushes for a planned scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        With ``verify.rollouts > 0`` and a body part with a boundary.
+    points : sequence of PushPoint
+        The planner's ranked one-step pushes (seeds, fixture frame).
+    fixels : sequence of Fixel
+        The scenario's fixels.
+    progress, should_stop, deadline
+        See :meth:`seating_planner.planner.Planner.plan`.
+
+    Returns
+    -------
+    VerifiedPushes
+
+    """
+    part = scenario.problem.part
+    boundary = part.boundary
+    pose = np.asarray(part.pose, dtype=float)
+    mode = scenario.execution.mode
+    verify = scenario.verify
+    cands = generate_candidates(boundary, pose, scenario.pusher.friction, seeds=points)
+    seeds: List[Optional[PushPoint]] = [None] * len(cands)
+    for i, cand in enumerate(cands):
+        if cand.source == 'region':
+            seeds[i] = _match_seed(cand, points, pose)
+    order = order_candidates(boundary, fixels, cands)
+    region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
+    strike_default = float(np.median(region_sizes)) if region_sizes else \
+        float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
+    specs, made, chosen = [], [], []
+
+    def add(cand: Candidate, seed: Optional[PushPoint]) -> PushSpec:
+        if mode == 'hold':
+            magnitude = hold_force(part)
+        elif seed is not None:
+            magnitude = float(np.linalg.norm(seed.impulse[:2]))
+        else:
+            magnitude = strike_default
+        chosen.append(cand)
+        made.append(_push_point(cand, seed, pose, mode, magnitude, scenario.problem.time_step))
+        return PushSpec(np.asarray(cand.position), np.asarray(cand.direction), magnitude)
+
+    for i in order:
+        specs.append(add(cands[i], seeds[i]))
+    cones = {v: (d[0], d[-1]) for v, d in vertex_directions(
+        boundary, scenario.pusher.friction, 2)} if boundary.kind == 'polygon' else {}
+
+    dedup = 1e-9 * float(boundary.scale)
+
+    def known(cand: Candidate) -> bool:
+        return any(np.linalg.norm(c.position - cand.position) <= dedup and
+                   float(np.dot(c.direction, cand.direction)) >= 1.0 - 1e-12 for c in chosen)
+
+    def neighbours(i: int, round_: int) -> List[PushSpec]:
+        out = []
+        for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
+            if not known(near) and seated_balance(boundary, fixels, near)[0]:
+                out.append(add(near, None))
+        return out
+
+    tol = scenario.execution.seat_tolerance * float(boundary.scale)
+
+    def report(checked, total, done, planned, stats):
+        if progress is None:
+            return
+        best = _ranked(made, stats, tol)
+        progress(VerifyProgress(candidates_checked=checked, candidates_total=total,
+                                rollouts_done=done, rollouts_total=planned,
+                                best=best[0] if best and best[0].rollouts else None))
+
+    run = verify_pushes(part, fixels, specs, verify.rollouts, verify.pose_uncertainty,
+                        verify.friction_uncertainty, mode, tol, verify.candidates,
+                        seed=verify.seed, progress=report, should_stop=should_stop,
+                        deadline=deadline, neighbours=neighbours,
+                        pool_radius=POOL_SPACING * boundary.perimeter / 64)
+    ranked = _ranked(made, run.stats, tol, run.pooled)
+    return VerifiedPushes(points=tuple(ranked), cancelled=run.cancelled,
+                          budget_reached=run.budget_reached,
+                          candidates=len(cands) + len(made) - len(order),
+                          screened=len(run.stats), rollouts=run.rollouts_done)
+
+
+def push_spec(scenario, point: PushPoint) -> PushSpec:
+    """Return the :class:`PushSpec` of a (ranked or verified) push of ``scenario``."""
+    part = scenario.problem.part
+    pose = np.asarray(part.pose, dtype=float)
+    rot, _ = pose_matrix(pose)
+    local = rot.T @ (np.asarray(point.position, dtype=float) - pose[:2])
+    direction = rot.T @ np.asarray(point.direction, dtype=float)
+    if scenario.execution.mode == 'hold':
+        magnitude = hold_force(part)
+    else:
+        magnitude = float(np.linalg.norm(np.asarray(point.impulse)[:2]))
+    return PushSpec(local, direction / np.linalg.norm(direction), magnitude)
+
+
+def _nearby(boundary, cand: Candidate, steps: Sequence[float], cones: dict
+            ) -> List[Candidate]:
+    """Candidates near ``cand``: moved along the boundary, or a vertex push turned."""
+    out = []
+    if cand.source == 'vertex':
+        lo, hi = cones.get(cand.segment, (None, None))
+        if lo is None:
+            return out
+        a_lo, a_hi = math.atan2(lo[1], lo[0]), math.atan2(hi[1], hi[0])
+        width = (a_hi - a_lo + math.pi) % (2 * math.pi) - math.pi
+        base = math.atan2(cand.direction[1], cand.direction[0])
+        for step in steps:
+            for sign in (-1.0, 1.0):
+                angle = base + sign * step * width
+                offset = (angle - a_lo + math.pi) % (2 * math.pi) - math.pi
+                if 0.0 <= offset / width <= 1.0 if width else False:
+                    out.append(Candidate(cand.position, (math.cos(angle), math.sin(angle)),
+                                         cand.segment, cand.tau, 'vertex'))
+        return out
+    spacing = boundary.perimeter / 64
+    lengths = boundary.segment_lengths()
+    normal = boundary.inward_normal(cand.segment, cand.tau)[0]
+    turn = math.atan2(float(normal[0] * cand.direction[1] - normal[1] * cand.direction[0]),
+                      float(np.dot(normal, cand.direction)))
+    for step in steps:
+        for sign in (-1.0, 1.0):
+            seg, tau = cand.segment, cand.tau + sign * step * spacing / lengths[cand.segment]
+            if tau > 1.0:
+                seg, tau = (seg + 1) % boundary.n_segments, tau - 1.0
+            elif tau < 0.0:
+                seg, tau = (seg - 1) % boundary.n_segments, tau + 1.0
+            tau = min(max(tau, 0.0), 1.0)
+            point = boundary.evaluate(seg, tau)[0]
+            n = boundary.inward_normal(seg, tau)[0]
+            if not np.all(np.isfinite(n)):
+                continue
+            c, s = math.cos(turn), math.sin(turn)
+            direction = (c * n[0] - s * n[1], s * n[0] + c * n[1])
+            out.append(Candidate(point, direction, seg, tau, 'boundary'))
+    return out
+
+
+def _match_seed(cand: Candidate, points: Sequence[PushPoint], pose: np.ndarray
+                ) -> Optional[PushPoint]:
+    position = to_fixture(pose, cand.position)
+    for point in points:
+        if np.allclose(point.position, position, atol=1e-9, rtol=0.0):
+            return point
+    return None
+
+
+def _ranked(made: Sequence[PushPoint], stats, tol: float,
+            pooled: Sequence[float] = ()) -> List[PushPoint]:
+    out, keys = [], []
+    for k, point in enumerate(made):
+        if k < len(stats) and stats[k].n:
+            point = replace(point, **summarize(stats[k], tol))
+        out.append(point)
+        lower = -1.0 if math.isnan(point.success_lower) else point.success_lower
+        near = pooled[k] if k < len(pooled) and not math.isnan(pooled[k]) else -1.0
+        keys.append((-lower, -near, -point.rollouts))
+    order = sorted(range(len(out)), key=lambda k: keys[k])
+    return [out[k] for k in order]
