@@ -18,8 +18,8 @@ from seating_planner.model import Contact, Fixel, Part, Problem, problem_from_fi
 # Limits and checks live in seating_planner.validation; re-exported here for the
 # importers of seating_planner.scenario (planner, ros_node, tests).
 from seating_planner.validation import (  # noqa: F401
-    as_friction, as_scalar, check_fixels, check_limits, check_magnitude, check_part, check_range,
-    INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, MAX_MAGNITUDE, TIME_STEP_RANGE)
+    as_count, as_friction, as_scalar, check_fixels, check_limits, check_magnitude, check_part,
+    check_range, INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, MAX_MAGNITUDE, TIME_STEP_RANGE)
 import yaml
 
 TOP_KEYS = {'name', 'description', 'time_step', 'part', 'contacts', 'fixels', 'pusher',
@@ -100,35 +100,15 @@ class PushRegionConfig:
         if self.time_budget is not None:
             object.__setattr__(self, 'time_budget', as_scalar(
                 self.time_budget, 'push_region.time_budget', minimum=0.0, strict=True))
-        count = self.max_push_points
-        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-            raise InvalidInputError(
-                f'must be an integer >= 1, got {count!r}', field='push_region.max_push_points')
-        object.__setattr__(self, 'max_push_points', int(count))
-        steps = self.simulate_substeps
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or \
-                not 0 <= steps <= 100000:
-            raise InvalidInputError(f'must be an integer from 0 to 100000, got {steps!r}',
-                                    field='push_region.simulate_substeps')
-        object.__setattr__(self, 'simulate_substeps', int(steps))
+        object.__setattr__(self, 'max_push_points', as_count(
+            self.max_push_points, 'push_region.max_push_points', 1))
+        object.__setattr__(self, 'simulate_substeps', as_count(
+            self.simulate_substeps, 'push_region.simulate_substeps', 0, 100000))
         for name in ('require_stability', 'check_certainty'):
             value = getattr(self, name)
             if not isinstance(value, (bool, np.bool_)):
                 raise InvalidInputError(f'must be true or false, got {value!r}',
                                         field=f'push_region.{name}')
-
-
-def _within(value: float, field: str, low: float, high: float) -> None:
-    if not low <= value <= high:
-        raise InvalidInputError(f'must be from {low:g} to {high:g}, got {value:g}', field=field)
-
-
-def _count(value: Any, field: str, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or \
-            not low <= value <= high:
-        raise InvalidInputError(f'must be an integer from {low} to {high}, got {value!r}',
-                                field=field)
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -157,7 +137,7 @@ class ExecutionConfig:
                                     f'{self.mode!r}', field='execution.mode')
         tol = as_scalar(self.seat_tolerance, 'execution.seat_tolerance', minimum=0.0,
                         strict=True)
-        _within(tol, 'execution.seat_tolerance', 0.0, 0.5)
+        check_range(tol, 'execution.seat_tolerance', 0.0, 0.5)
         object.__setattr__(self, 'seat_tolerance', tol)
 
 
@@ -189,11 +169,11 @@ class VerifyConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields."""
-        object.__setattr__(self, 'rollouts', _count(
+        object.__setattr__(self, 'rollouts', as_count(
             self.rollouts, 'verify.rollouts', 0, MAX_ROLLOUTS))
-        object.__setattr__(self, 'candidates', _count(
+        object.__setattr__(self, 'candidates', as_count(
             self.candidates, 'verify.candidates', 1, MAX_VERIFY_CANDIDATES))
-        object.__setattr__(self, 'seed', _count(self.seed, 'verify.seed', 0, 2 ** 63 - 1))
+        object.__setattr__(self, 'seed', as_count(self.seed, 'verify.seed', 0, 2 ** 63 - 1))
         values = self.pose_uncertainty
         if isinstance(values, (str, bytes, Mapping)) or np.ndim(values) != 1 or \
                 np.size(values) != 3:
@@ -201,12 +181,12 @@ class VerifyConfig:
                                     field='verify.pose_uncertainty')
         pose = tuple(as_scalar(v, f'verify.pose_uncertainty[{i}]', minimum=0.0)
                      for i, v in enumerate(values))
-        _within(max(pose[:2]), 'verify.pose_uncertainty', 0.0, MAX_MAGNITUDE)
-        _within(pose[2], 'verify.pose_uncertainty[2]', 0.0, 1.0)
+        check_range(max(pose[:2]), 'verify.pose_uncertainty', 0.0, MAX_MAGNITUDE)
+        check_range(pose[2], 'verify.pose_uncertainty[2]', 0.0, 1.0)
         object.__setattr__(self, 'pose_uncertainty', pose)
         friction = as_scalar(self.friction_uncertainty, 'verify.friction_uncertainty',
                              minimum=0.0)
-        _within(friction, 'verify.friction_uncertainty', 0.0, 1.0)
+        check_range(friction, 'verify.friction_uncertainty', 0.0, 1.0)
         object.__setattr__(self, 'friction_uncertainty', friction)
 
 

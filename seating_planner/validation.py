@@ -156,6 +156,24 @@ def check_range(value: float, field: str, low: float, high: float) -> None:
         raise InvalidInputError(f'must be from {low:g} to {high:g}, got {value:g}', field=field)
 
 
+def as_count(value: Any, field: str, low: int, high: Optional[int] = None) -> int:
+    """
+    Return ``value`` as an int from ``low`` to ``high`` (no upper bound when None).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``field``: not an integer (a bool is not one) or out of range.
+
+    """
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer)) and \
+        value >= low and (high is None or value <= high)
+    if not ok:
+        bound = f'>= {low}' if high is None else f'from {low} to {high}'
+        raise InvalidInputError(f'must be an integer {bound}, got {value!r}', field=field)
+    return int(value)
+
+
 def check_magnitude(values: Any, field: str, limit: float = MAX_MAGNITUDE) -> None:
     """
     Refuse finite values of magnitude above ``limit`` (default :data:`MAX_MAGNITUDE`).
