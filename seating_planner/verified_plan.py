@@ -14,11 +14,10 @@ import math
 from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
-from scipy.optimize import nnls
 
 from seating_planner.candidates import Candidate, generate_candidates, vertex_directions
 from seating_planner.geometry import pose_matrix, to_fixture
-from seating_planner.jamming import contacts_at, friction_cone_generators, jamming_subset
+from seating_planner.jamming import can_hold, contacts_at, held_wrench, jamming_subset
 from seating_planner.ranking import PushPoint
 from seating_planner.verification import (
     hold_force, HOLD_TIME_SCALE, PushSpec, summarize, verify_pushes, VerifyProgress)
@@ -30,10 +29,6 @@ REFINE_STEPS = ((0.25, 0.5), (0.125,), (0.0625,))
 
 #: Neighbourhood of the tie-break between equally verified pushes, times the spacing.
 POOL_SPACING = 0.25
-
-#: A held wrench is balanced by all the contacts when the NNLS residual is below this
-#: (wrench scaled to unit length, moments divided by the largest lever arm).
-BALANCE_RTOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -62,35 +57,30 @@ class VerifiedPushes:
     rollouts: int
 
 
-def seated_balance(boundary, fixels, candidate: Candidate) -> Tuple[bool, bool]:
+def seated_balance(boundary, fixels, candidate: Candidate,
+                   wrench_pose: np.ndarray) -> Tuple[bool, bool]:
     r"""
     Return (stays seated, may jam) for a held candidate at the seated pose.
 
-    Stays seated: :math:`-w \in \mathrm{cone}` of all contacts' friction cones
-    (NNLS residual below :data:`BALANCE_RTOL`), with :math:`w` the held wrench
-    at the goal pose; may jam: a proper subset balances it
-    (:func:`seating_planner.jamming.jamming_subset`).
+    The wrench :math:`w` is the one the rollouts hold: the push at the start
+    pose ``wrench_pose``, fixed in the fixture frame
+    (:func:`seating_planner.jamming.held_wrench`).  Stays seated: all the seated
+    contacts can balance it (:func:`seating_planner.jamming.can_hold`); may
+    jam: a proper subset can (:func:`seating_planner.jamming.jamming_subset`).
     """
     points, normals, friction = contacts_at(boundary, fixels)
-    d = np.asarray(candidate.direction, dtype=float)
-    p = np.asarray(candidate.position, dtype=float)
-    wrench = np.array([d[0], d[1], p[0] * d[1] - p[1] * d[0]])
-    lever = max(float(np.max(np.linalg.norm(points, axis=1))), 1e-300)
-    scale = np.array([1.0, 1.0, 1.0 / lever])
-    generators, _ = friction_cone_generators(points, normals, friction)
-    target = -wrench * scale
-    target /= np.linalg.norm(target)
-    _, residual = nnls(generators * scale[:, None], target)
-    stays = residual <= BALANCE_RTOL
+    wrench = held_wrench(candidate, wrench_pose)
+    stays = can_hold(points, normals, friction, wrench)
     jams = stays and jamming_subset(points, normals, friction, wrench) is not None
     return bool(stays), bool(jams)
 
 
-def order_candidates(boundary, fixels, candidates: Sequence[Candidate]) -> List[int]:
+def order_candidates(boundary, fixels, candidates: Sequence[Candidate],
+                     wrench_pose: np.ndarray) -> List[int]:
     """Return the candidates to verify: held-stable without a predicted jam, then with one."""
     clean, jamming = [], []
     for i, cand in enumerate(candidates):
-        stays, jams = seated_balance(boundary, fixels, cand)
+        stays, jams = seated_balance(boundary, fixels, cand, wrench_pose)
         if stays:
             (jamming if jams else clean).append(i)
     return clean + jamming
@@ -147,7 +137,7 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     for i, cand in enumerate(cands):
         if cand.source == 'region':
             seeds[i] = _match_seed(cand, points, pose)
-    order = order_candidates(boundary, fixels, cands)
+    order = order_candidates(boundary, fixels, cands, pose)
     region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
     strike_default = float(np.median(region_sizes)) if region_sizes else \
         float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
@@ -178,7 +168,7 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     def neighbours(i: int, round_: int) -> List[PushSpec]:
         out = []
         for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
-            if not known(near) and seated_balance(boundary, fixels, near)[0]:
+            if not known(near) and seated_balance(boundary, fixels, near, pose)[0]:
                 out.append(add(near, None))
         return out
 
