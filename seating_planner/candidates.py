@@ -2,7 +2,7 @@ r"""
 Candidate held pushes over the whole boundary: points, vertices and ranked seeds.
 
 A held push (a constant force at a boundary point along a fixed direction,
-see /work/shared/notes/held-pushes.md) is scale-free from rest, so a
+see ../shared/notes/held-pushes.md) is scale-free from rest, so a
 candidate is a point and a direction only.  :func:`generate_candidates`
 samples the boundary by arc length (inward normal and the pusher's friction
 cone), the polygon vertices (their normal cone, widened by friction) and the

@@ -1,7 +1,7 @@
 r"""
 A planar MuJoCo model of a part among its fixels, for time-resolved verification.
 
-The recipe of ``/work/shared/notes/held-pushes.md`` (see ``doc/verification.md``):
+The recipe of ``../shared/notes/held-pushes.md`` (see ``doc/verification.md``):
 one body with joints slide x, slide y, hinge z at the centre of mass and the
 exact mass matrix diag(m, m, I); the part as a shell of thin boxes, one along
 each edge of its polygon (or of a dense polygon through a B-spline), each

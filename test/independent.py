@@ -7,7 +7,7 @@ Built from the contact points and normals alone with numpy and scipy
 Newton equation (apex + cone of the contact impulse generators), the two
 stability cones of §3.3 at the seated contacts, membership with a distance
 to the boundary, and the criteria for a degenerate fixture.  Conventions
-(checked in /work/shared/notes/paper-notes.md): W_n columns (n_i, r_i x n_i),
+(checked in ../shared/notes/paper-notes.md): W_n columns (n_i, r_i x n_i),
 t_i = n_i rotated +90 degrees, g_i = -(W_n,i - sign(v_t,i) mu_i W_t,i), both
 edges when v_t,i = 0.
 """
