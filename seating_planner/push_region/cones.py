@@ -190,24 +190,50 @@ def separated_from_cone(rays: np.ndarray, generators: np.ndarray, facets: np.nda
         return np.zeros(m, dtype=bool)
     if cross_maps is None:
         cross_maps = np.concatenate([_cross(np.eye(3), s) for s in generators], axis=1)
-    cu = rays / np.linalg.norm(rays, axis=-1, keepdims=True)            # (m, 4, 3)
-    cc = _cross(cu[:, _PAIR_I], cu[:, _PAIR_J])                        # (m, 6, 3)
-    cs = (cu @ cross_maps).reshape(m, 4 * g, 3)                        # (m, 4 g, 3)
-    cand = np.concatenate([cc, cs, np.broadcast_to(facets, (m,) + facets.shape)], axis=1)
+    return _separated_unit(rays / _norms(rays)[..., None], generators, facets, margin,
+                           cross_maps)
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Norms of the last axis, as :func:`numpy.linalg.norm` computes them (without its checks)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1))
+
+
+#: Gather indices of the pair cross products of :func:`_separated_unit`: the flat
+#: ``(m, 12)`` unit rays taken at these ``(4, 6, 3)`` indices give the factors
+#: ``a_y, b_z, a_z, b_y`` (and cyclically) of ``a x b = a_yz b_zx - a_zx b_yz``.
+_PAIR_GATHER = np.stack([3 * _PAIR_I[:, None] + np.array([1, 2, 0]),
+                         3 * _PAIR_J[:, None] + np.array([2, 0, 1]),
+                         3 * _PAIR_I[:, None] + np.array([2, 0, 1]),
+                         3 * _PAIR_J[:, None] + np.array([1, 2, 0])])
+
+
+def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, margin: float,
+                    cross_maps: np.ndarray) -> np.ndarray:
+    """:func:`separated_from_cone` of unit rays ``cu (m, 4, 3)``: the same sums, fewer calls."""
+    m, g, f = cu.shape[0], generators.shape[0], facets.shape[0]
+    pair = cu.reshape(m, 12)[:, _PAIR_GATHER]                          # (m, 4, 6, 3)
+    q = 6 + 4 * g + f
+    cand = np.empty((m, q, 3))
+    np.subtract(pair[:, 0] * pair[:, 1], pair[:, 2] * pair[:, 3], out=cand[:, :6])
+    cand[:, 6:6 + 4 * g] = (cu @ cross_maps).reshape(m, 4 * g, 3)    # c_i x s_j
+    cand[:, 6 + 4 * g:] = facets
     norm = np.sqrt(np.einsum('mqd,mqd->mq', cand, cand))
-    cand = cand / np.maximum(norm, 1e-300)[..., None]
+    cand /= np.maximum(norm, 1e-300)[..., None]
     # Constraints of D as v . h <= 0: v = c_i and v = -s_j.
-    cons = np.concatenate([cu, -np.broadcast_to(generators, (m, g, 3))], axis=1)
+    cons = np.empty((m, 4 + g, 3))
+    cons[:, :4] = cu
+    np.negative(generators, out=cons[:, 4:])
     cons_t = cons.transpose(0, 2, 1)                                   # (m, 3, 4 + g)
-    dots = cand @ cons_t                                               # (m, q, 4 + g)
-    plus = dots.max(axis=2) <= _DOT_TOL
-    minus = dots.min(axis=2) >= -_DOT_TOL
-    weight = (plus.astype(float) - minus.astype(float)) * (norm > 1e-12)
+    # (m, 4 + g, q): reduced over the middle axis, which numpy does row by row (fast).
+    dots = cons @ cand.transpose(0, 2, 1)
+    weight = np.where(norm > 1e-12, (dots.max(axis=1) <= _DOT_TOL) * 1.0
+                      - (dots.min(axis=1) >= -_DOT_TOL), 0.0)
     h = (weight[:, None, :] @ cand)[:, 0, :]                           # (m, 3)
-    size = np.linalg.norm(h, axis=1)
+    size = _norms(h)
     check = (h[:, None, :] @ cons_t)[:, 0, :] / np.maximum(size, 1e-300)[:, None]
-    return ((size > 1e-12) & np.all(check[:, :4] < -margin, axis=1)
-            & np.all(check[:, 4:] <= 1e-9, axis=1))
+    return ((size > 1e-12) & (check[:, :4].max(axis=1) < -margin)
+            & (check[:, 4:].max(axis=1) <= 1e-9))
 
 
 def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
@@ -220,16 +246,16 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
     idx = np.flatnonzero(valid)
     if not len(idx):
         return status
-    t_min, t_max = target.ray_intervals(rays[idx])
-    meets = np.all(t_min <= t_max, axis=1)
+    if len(idx) < len(valid):
+        rays = rays[idx]
+    t_min, t_max = target.ray_intervals(rays)
+    meets = (t_min <= t_max).all(axis=1)
     status[idx[meets]] = _IN
-    if not cone.whole:
-        rest = idx[~meets]
-        out = separated_from_cone(rays[rest], cone.generators, cone.facets,
-                                  cross_maps=cone.cross_maps)
+    if not cone.whole and not meets.all():
+        rest = rays[~meets]
+        unit = rest / _norms(rest)[..., None]
+        out = _separated_unit(unit, cone.generators, cone.facets, OUT_MARGIN, cone.cross_maps)
         if len(cone.blocking):
-            unit = rays[rest] / np.linalg.norm(rays[rest], axis=-1, keepdims=True)
-            blocked = np.all(unit @ cone.blocking.T <= _DOT_TOL, axis=1).any(axis=1)
-            out |= blocked
-        status[rest[out]] = _OUT
+            out |= ((unit @ cone.blocking.T).max(axis=1) <= _DOT_TOL).any(axis=1)
+        status[idx[~meets][out]] = _OUT
     return status
