@@ -190,13 +190,8 @@ def separated_from_cone(rays: np.ndarray, generators: np.ndarray, facets: np.nda
         return np.zeros(m, dtype=bool)
     if cross_maps is None:
         cross_maps = np.concatenate([_cross(np.eye(3), s) for s in generators], axis=1)
-    return _separated_unit(rays / _norms(rays)[..., None], generators, facets, margin,
-                           cross_maps)
-
-
-def _norms(v: np.ndarray) -> np.ndarray:
-    """Norms of the last axis, as :func:`numpy.linalg.norm` computes them (without its checks)."""
-    return np.sqrt(np.add.reduce(v * v, axis=-1))
+    unit = rays / np.sqrt(_dot3(rays, rays))[..., None]
+    return _separated_unit(unit, generators, facets, margin, cross_maps)
 
 
 #: Gather indices of the pair cross products of :func:`_separated_unit`: the flat
@@ -208,30 +203,38 @@ _PAIR_GATHER = np.stack([3 * _PAIR_I[:, None] + np.array([1, 2, 0]),
                          3 * _PAIR_J[:, None] + np.array([1, 2, 0])])
 
 
+def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """
+    Return ``u . v`` over the last axis (length 3) of broadcast arrays, by components.
+
+    Elementwise products and sums instead of a stacked matrix product, which
+    numpy computes one small matrix at a time (slow for many pieces).
+    """
+    return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+
+
 def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, margin: float,
                     cross_maps: np.ndarray) -> np.ndarray:
-    """:func:`separated_from_cone` of unit rays ``cu (m, 4, 3)``: the same sums, fewer calls."""
+    """:func:`separated_from_cone` of unit rays ``cu (m, 4, 3)``, all pieces at once."""
     m, g, f = cu.shape[0], generators.shape[0], facets.shape[0]
     pair = cu.reshape(m, 12)[:, _PAIR_GATHER]                          # (m, 4, 6, 3)
     q = 6 + 4 * g + f
     cand = np.empty((m, q, 3))
     np.subtract(pair[:, 0] * pair[:, 1], pair[:, 2] * pair[:, 3], out=cand[:, :6])
-    cand[:, 6:6 + 4 * g] = (cu @ cross_maps).reshape(m, 4 * g, 3)    # c_i x s_j
+    cand[:, 6:6 + 4 * g] = (cu.reshape(4 * m, 3) @ cross_maps).reshape(m, 4 * g, 3)
     cand[:, 6 + 4 * g:] = facets
-    norm = np.sqrt(np.einsum('mqd,mqd->mq', cand, cand))
+    norm = np.sqrt(_dot3(cand, cand))                                  # (m, q)
     cand /= np.maximum(norm, 1e-300)[..., None]
     # Constraints of D as v . h <= 0: v = c_i and v = -s_j.
     cons = np.empty((m, 4 + g, 3))
     cons[:, :4] = cu
     np.negative(generators, out=cons[:, 4:])
-    cons_t = cons.transpose(0, 2, 1)                                   # (m, 3, 4 + g)
-    # (m, 4 + g, q): reduced over the middle axis, which numpy does row by row (fast).
-    dots = cons @ cand.transpose(0, 2, 1)
+    dots = _dot3(cons[:, :, None, :], cand[:, None, :, :])            # (m, 4 + g, q)
     weight = np.where(norm > 1e-12, (dots.max(axis=1) <= _DOT_TOL) * 1.0
                       - (dots.min(axis=1) >= -_DOT_TOL), 0.0)
-    h = (weight[:, None, :] @ cand)[:, 0, :]                           # (m, 3)
-    size = _norms(h)
-    check = (h[:, None, :] @ cons_t)[:, 0, :] / np.maximum(size, 1e-300)[:, None]
+    h = (weight[..., None] * cand).sum(axis=1)                         # (m, 3)
+    size = np.sqrt(_dot3(h, h))
+    check = _dot3(h[:, None, :], cons) / np.maximum(size, 1e-300)[:, None]
     return ((size > 1e-12) & (check[:, :4].max(axis=1) < -margin)
             & (check[:, 4:].max(axis=1) <= 1e-9))
 
@@ -248,14 +251,20 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
         return status
     if len(idx) < len(valid):
         rays = rays[idx]
-    t_min, t_max = target.ray_intervals(rays)
-    meets = (t_min <= t_max).all(axis=1)
+    t_min, t_max = target.ray_intervals(rays.reshape(-1, 3))          # one matrix product
+    meets = (t_min <= t_max).reshape(-1, 4).all(axis=1)
     status[idx[meets]] = _IN
     if not cone.whole and not meets.all():
         rest = rays[~meets]
-        unit = rest / _norms(rest)[..., None]
-        out = _separated_unit(unit, cone.generators, cone.facets, OUT_MARGIN, cone.cross_maps)
+        unit = rest / np.sqrt(_dot3(rest, rest))[..., None]
+        # Pieces that a facet of S blocks are out; only the others need a separating plane.
         if len(cone.blocking):
-            out |= ((unit @ cone.blocking.T).max(axis=1) <= _DOT_TOL).any(axis=1)
+            out = ((unit.reshape(-1, 3) @ cone.blocking.T).reshape(len(unit), 4, -1)
+                   .max(axis=1) <= _DOT_TOL).any(axis=1)
+        else:
+            out = np.zeros(len(unit), dtype=bool)
+        if not out.all():
+            out[~out] = _separated_unit(unit[~out], cone.generators, cone.facets, OUT_MARGIN,
+                                        cone.cross_maps)
         status[idx[~meets][out]] = _OUT
     return status
