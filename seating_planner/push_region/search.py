@@ -27,6 +27,11 @@ from seating_planner.validation import as_friction
 MAX_LEVEL = 60
 
 
+#: A search classifies the pieces of a cached level together with their descendants in
+#: the next levels, at most this many pieces in one batch (:func:`_classify_ahead`).
+LOOKAHEAD_PIECES = 128
+
+
 def _check_inputs(boundary: Boundary, target: ImpulseSet, pusher_friction: float) -> None:
     if not isinstance(boundary, Boundary):
         raise InvalidInputError('expected a Boundary', field='part.boundary')
@@ -189,6 +194,7 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
     t0 = np.zeros(n)
     t1 = np.ones(n)
     found = _Search()
+    ahead = {}                               # level -> statuses classified ahead (dense)
     level = 0
     level_start = time.perf_counter()
     while True:
@@ -196,9 +202,14 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
         cached = levels.level(level)
         if cached is not None:
             body, rays, valid, length = (x[index] for x in cached)
+            known = ahead.pop(level, None)
+            if known is None:
+                known = _classify_ahead(levels, level, index, cos, sin, target, cone, res, ahead)
+            status = known[index]
         else:
             rays, valid, length = levels.pieces(body)
-        status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone, res)
+            status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone,
+                                   res)
         split = status == _UNDECIDED
         level += 1
         now = time.perf_counter()
@@ -228,6 +239,41 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
         t1 = np.concatenate([mid, b])
     found.levels = level
     return found
+
+
+def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: float,
+                    target: ImpulseSet, cone: TargetCone, res: float, ahead: dict
+                    ) -> np.ndarray:
+    """
+    Classify the pieces ``index`` of a cached level and their descendants in one batch.
+
+    The descendants down to the deepest cached level ``level + k`` with at most
+    :data:`LOOKAHEAD_PIECES` pieces in all are classified with them (one call
+    instead of ``k + 1``: a level of a few pieces costs mostly numpy call
+    overhead).  The search visits only the children of undecided pieces, all of
+    them among these; a piece's status does not depend on the batch it is
+    classified in, so the search and its result are the same.  Returns the
+    statuses of ``level`` as a dense array over the cached level (-1 where not
+    classified) and stores those of the deeper levels in ``ahead``.
+    """
+    depth = 0
+    while ((depth + 1) < MAX_LEVEL - level
+           and len(index) * (2 ** (depth + 2) - 1) <= LOOKAHEAD_PIECES
+           and levels.level(level + depth + 1) is not None):
+        depth += 1
+    chosen = [(index[:, None] * 2 ** d + np.arange(2 ** d)).ravel() for d in range(depth + 1)]
+    cached = [levels.level(level + d) for d in range(depth + 1)]
+    rays, valid, length = (np.concatenate([c[i][k] for c, k in zip(cached, chosen)])
+                           for i in (1, 2, 3))
+    status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone, res)
+    dense, start = [], 0
+    for c, k in zip(cached, chosen):
+        full = np.full(len(c[0]), -1)
+        full[k] = status[start:start + len(k)]
+        start += len(k)
+        dense.append(full)
+    ahead.update({level + d: dense[d] for d in range(1, depth + 1)})
+    return dense[0]
 
 
 def _merged_pieces(leaves: list) -> Tuple[Tuple[RegionPiece, ...], list]:
