@@ -12,7 +12,7 @@ from scipy.optimize import linprog
 from seating_planner.errors import DegenerateFixtureError, GeometryError, InvalidInputError
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
-    ArcLengthTable, compute_push_region, point_passes, sample_push_region,
+    ArcLengthTable, compute_push_region, point_passes, sample_push_region, search,
     separated_from_cone, STATUSES, target_cone)
 from seating_planner.seating_set import compute_seating_set
 
@@ -534,3 +534,27 @@ def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatc
     assert (built.cone_tests, built.levels) == (cached.cone_tests, cached.levels)
     assert np.array_equal(built.tree.rays, cached.tree.rays)
     assert cached.levels > 4       # the search went past every cap tried here
+
+
+# ----------------------------------------------------------------------------------------------
+# Look-ahead: classifying a level with its descendants equals classifying level by level
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('name', sorted(SCENARIOS))
+@pytest.mark.parametrize('mu', [0.0, 0.1, 0.3])
+def test_lookahead_equals_the_level_by_level_search(name, mu, monkeypatch):
+    problem, result = scenario(name)
+    boundary = problem.part.boundary
+    rng = np.random.default_rng(12)
+    poses = [np.asarray(problem.part.pose) + rng.normal(0.0, 0.02, 3) for _ in range(4)]
+    resolution = 0.002 * boundary.perimeter
+    fast = [compute_push_region(boundary, p, t, mu, resolution)
+            for p in poses for t in targets(result).values()]
+    monkeypatch.setattr(search, 'LOOKAHEAD_PIECES', 0)       # one level per batch
+    slow = [compute_push_region(boundary, p, t, mu, resolution)
+            for p in poses for t in targets(result).values()]
+    assert any(r.levels > 3 for r in slow)
+    for a, b in zip(fast, slow):
+        assert a.pieces == b.pieces
+        assert (a.cone_tests, a.levels, a.in_length, a.out_length, a.partial_length) == \
+            (b.cone_tests, b.levels, b.in_length, b.out_length, b.partial_length)
