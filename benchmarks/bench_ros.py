@@ -11,7 +11,9 @@ Benchmark of the seating_planner node over ROS 2, cross-process (a script, not a
    previous push-region subdivision in one batch) and a pose jumping by
    centimetres every call (the subdivision runs from scratch every time).
    Answers are awaited with an ``executor.spin_once`` loop (not
-   ``spin_until_future_complete``).  p50 and p99 of each.
+   ``spin_until_future_complete``).  p50 and p99 of each.  Each plan round also
+   sends the same request to the canned answer, and the ratio of the p50s is
+   printed (issue 12's targets: 2 walking, 2.5 jumping).
 2. Pose-to-``~/plan_result`` latency under a 100 Hz ``part_pose`` stream:
    receipt time of each plan minus the stamp of the pose it was computed from
    (the plan's header stamp), p50/p99/max, and the backlog (how many poses
@@ -157,14 +159,17 @@ def plan_request(i: int, jump: bool = False) -> PlanSeating.Request:
 
 
 def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = False,
-                   service: str = '/seating_planner/plan') -> dict:
+                   service: str = '/seating_planner/plan',
+                   reference: Optional[str] = None) -> dict:
     """
     Interleave Trigger and plan calls; return the round trips and planning times.
 
     Each round is an empty call and a plan whose pose differs from the one
     before (:func:`plan_request`: a 1e-5 walk, or with ``jump`` a pose that
     also jumps by centimetres every call, so the push region is never
-    warm-started), sent to ``service``.
+    warm-started), sent to ``service``; with ``reference`` (the canned answer)
+    each round also sends the same request there, so that the plan and the
+    transport floor are measured under the same load.
     """
     trigger = node.create_client(Trigger, '/bench_trigger')
     plan = node.create_client(PlanSeating, service)
@@ -174,11 +179,21 @@ def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = Fa
     # of ros2/rmw_fastrtps#392): once answered, the endpoints are matched both ways.
     rh.call(executor, trigger, Trigger.Request())
     rh.call(executor, plan, plan_request(0, jump))
-    empty, planned, planning, statuses, push_points = [], [], [], set(), []
+    canned = None
+    if reference is not None:
+        canned = node.create_client(PlanSeating, reference)
+        rh.wait_for_service(executor, canned)
+        rh.call(executor, canned, plan_request(0, jump))
+    empty, planned, planning, statuses, push_points, floor = [], [], [], set(), [], []
     for i in range(warmup + calls):
         t_empty, _ = timed_call(executor, trigger, Trigger.Request())
-        t_plan, response = timed_call(executor, plan, plan_request(i, jump))
+        request = plan_request(i, jump)
+        if canned is not None:
+            t_floor, _ = timed_call(executor, canned, request)
+        t_plan, response = timed_call(executor, plan, request)
         if i >= warmup:
+            if canned is not None:
+                floor.append(t_floor)
             empty.append(t_empty)
             planned.append(t_plan)
             planning.append(response.planning_time)
@@ -186,7 +201,9 @@ def bench_services(executor, node, calls: int, warmup: int = 50, jump: bool = Fa
             push_points.append(len(response.push_points))
     node.destroy_client(trigger)
     node.destroy_client(plan)
-    return {'empty': np.array(empty), 'plan': np.array(planned),
+    if canned is not None:
+        node.destroy_client(canned)
+    return {'empty': np.array(empty), 'plan': np.array(planned), 'canned': np.array(floor),
             'planning_time': np.array(planning), 'statuses': sorted(statuses),
             'push_points': int(np.median(push_points)),
             'region_pieces': len(response.region_status)}
@@ -290,8 +307,10 @@ def main(argv=None) -> int:
             with rh.executor_with(ctx, node) as executor:
                 canned = bench_services(executor, node, args.calls,
                                         service='/bench_canned_plan')
-                services = bench_services(executor, node, args.calls)
-                jumping = bench_services(executor, node, args.calls, jump=True)
+                services = bench_services(executor, node, args.calls,
+                                          reference='/bench_canned_plan')
+                jumping = bench_services(executor, node, args.calls, jump=True,
+                                         reference='/bench_canned_plan')
                 probe = subprocess.Popen(
                     [sys.executable, __file__, '--stall-probe', str(args.stream_seconds)],
                     stdout=subprocess.PIPE, text=True)
@@ -318,9 +337,15 @@ def main(argv=None) -> int:
         if series is not canned:
             print(f'    of which planning        {figures(series["planning_time"])}')
         ratio = np.percentile(planned, 50) / np.percentile(empty, 50)
-        print(f'  p50 / empty p50 = {ratio:.2f} (target for ~/plan <= 2); statuses '
+        print(f'  p50 / empty p50 = {ratio:.2f}; statuses '
               f'{series["statuses"]}; push points per answer {series["push_points"]}; '
               f'region pieces {series["region_pieces"]}')
+        if series is not canned:
+            target = 2.5 if series is jumping else 2.0
+            print(f'  canned PlanSeating, same rounds {figures(series["canned"])}')
+            ratio = np.percentile(planned, 50) / np.percentile(series['canned'], 50)
+            print(f'  p50 / canned p50 of the same rounds = {ratio:.2f} (target <= {target:g}, '
+                  f'issue 12)')
     received = stream['received']
     latency = np.array([r[1] for r in received])
     backlog = np.array([r[2] for r in received])
