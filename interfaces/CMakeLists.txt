@@ -7,6 +7,7 @@ endif()
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
 
@@ -17,7 +18,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PushPoint.msg"
   "msg/SeatingPlan.msg"
   "srv/PlanSeating.srv"
-  DEPENDENCIES geometry_msgs std_msgs
+  "action/PlanVerifiedPushes.action"
+  DEPENDENCIES action_msgs geometry_msgs std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

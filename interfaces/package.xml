@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>
     Messages and the PlanSeating service of the seating planner: fixels, impulse sets,
-    push points and seating plans.
+    push points and seating plans, and the PlanVerifiedPushes action.
   </description>
   <maintainer email="seating-planner@example.com">Seating Planner Maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -13,6 +13,7 @@
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>action_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>std_msgs</depend>
 

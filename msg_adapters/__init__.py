@@ -13,7 +13,8 @@ from .markers import plan_markers
 from .plan import (
     error_message, error_to_msg, plan_from_msg, plan_to_msg, PlanFields, RESULT_STATUS,
     STATUS_DEGENERATE_FIXTURE, status_for_error, STATUS_INTERNAL_ERROR, STATUS_INVALID_INPUT,
-    status_name, STATUS_NO_INPUT, STATUS_NO_PUSH_REGION, STATUS_OK, STATUS_STALE_INPUT)
+    status_name, STATUS_NO_INPUT, STATUS_NO_PUSH_REGION, STATUS_NO_ROBUST_PUSH, STATUS_OK,
+    STATUS_STALE_INPUT)
 from .pose import PLANAR_TOLERANCE, pose_from_msg, pose_to_msg, QUATERNION_TOLERANCE
 from .push import (
     push_point_from_msg, push_point_to_msg, push_points_to_msgs, PushPointFields, REGION_CODES,
@@ -27,6 +28,7 @@ __all__ = [
     'push_points_to_msgs', 'PushPointFields', 'QUATERNION_TOLERANCE', 'REGION_CODES',
     'region_from_msg', 'region_to_msg', 'RegionPiece', 'RESULT_STATUS',
     'STATUS_DEGENERATE_FIXTURE', 'STATUS_INTERNAL_ERROR', 'STATUS_INVALID_INPUT',
-    'STATUS_NO_INPUT', 'STATUS_NO_PUSH_REGION', 'STATUS_OK', 'STATUS_STALE_INPUT',
+    'STATUS_NO_INPUT', 'STATUS_NO_PUSH_REGION', 'STATUS_NO_ROBUST_PUSH', 'STATUS_OK',
+    'STATUS_STALE_INPUT',
     'status_for_error', 'status_name',
 ]

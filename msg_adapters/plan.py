@@ -4,7 +4,8 @@ Plans: :class:`seating_planner.planner.PlanResult` and library errors <-> result
 ``SeatingPlan`` and ``PlanSeating.Response`` share their result fields, so the
 functions here fill either.  Status codes: a result with status ``'ok'`` is
 ``STATUS_OK``, ``'no_push_region'`` is ``STATUS_NO_PUSH_REGION`` (the impulse
-sets are still filled); errors map by type (:func:`status_for_error`).  On an
+sets are still filled), ``'no_robust_push'`` is ``STATUS_NO_ROBUST_PUSH`` (the
+push points are still listed); errors map by type (:func:`status_for_error`).  On an
 error every result field is reset: both sets empty, the least-effort impulse
 NaN, no push points, no region.
 """
@@ -30,15 +31,18 @@ STATUS_INVALID_INPUT = SeatingPlan.STATUS_INVALID_INPUT
 STATUS_DEGENERATE_FIXTURE = SeatingPlan.STATUS_DEGENERATE_FIXTURE
 STATUS_NO_PUSH_REGION = SeatingPlan.STATUS_NO_PUSH_REGION
 STATUS_STALE_INPUT = SeatingPlan.STATUS_STALE_INPUT
+STATUS_NO_ROBUST_PUSH = SeatingPlan.STATUS_NO_ROBUST_PUSH
 STATUS_INTERNAL_ERROR = SeatingPlan.STATUS_INTERNAL_ERROR
 
 #: PlanResult.status -> status code.
-RESULT_STATUS = {'ok': STATUS_OK, 'no_push_region': STATUS_NO_PUSH_REGION}
+RESULT_STATUS = {'ok': STATUS_OK, 'no_push_region': STATUS_NO_PUSH_REGION,
+                 'no_robust_push': STATUS_NO_ROBUST_PUSH}
 
 STATUS_NAMES = {
     STATUS_OK: 'OK', STATUS_NO_INPUT: 'NO_INPUT', STATUS_INVALID_INPUT: 'INVALID_INPUT',
     STATUS_DEGENERATE_FIXTURE: 'DEGENERATE_FIXTURE', STATUS_NO_PUSH_REGION: 'NO_PUSH_REGION',
-    STATUS_STALE_INPUT: 'STALE_INPUT', STATUS_INTERNAL_ERROR: 'INTERNAL_ERROR',
+    STATUS_STALE_INPUT: 'STALE_INPUT', STATUS_NO_ROBUST_PUSH: 'NO_ROBUST_PUSH',
+    STATUS_INTERNAL_ERROR: 'INTERNAL_ERROR',
 }
 
 
@@ -61,6 +65,8 @@ class PlanFields:
         [s].
     time_budget_reached : bool
         The planning time budget ran out (the result is partial, see ``message``).
+    verified : bool
+        The push points were verified in time-resolved simulation.
 
     """
 
@@ -73,6 +79,7 @@ class PlanFields:
     region: Tuple[RegionPiece, ...]
     planning_time: float
     time_budget_reached: bool = False
+    verified: bool = False
 
 
 def status_name(status: int) -> str:
@@ -113,7 +120,7 @@ def plan_to_msg(result, msg):
     Parameters
     ----------
     result : seating_planner.planner.PlanResult
-        The plan.
+        The plan (``verified`` and ``verification_cancelled`` read too).
     msg : SeatingPlan or PlanSeating.Response
         Filled in place (``planning_time`` and the header are left alone).
 
@@ -132,8 +139,10 @@ def plan_to_msg(result, msg):
     msg.status = RESULT_STATUS[result.status]
     reached = bool(result.time_budget_reached)
     msg.time_budget_reached = reached
-    # A plan cut short by the time budget says so, even when OK.
-    msg.message = '' if result.status == 'ok' and not reached else str(result.message)
+    msg.verified = bool(getattr(result, 'verified', False))
+    # A plan cut short (time budget, or a verification stopped early) says so, even when OK.
+    short = reached or bool(getattr(result, 'verification_cancelled', False))
+    msg.message = '' if result.status == 'ok' and not short else str(result.message)
     impulse_set_to_msg(result.seating.seating_set, msg.seating_set)
     impulse_set_to_msg(result.seating.stable_seating_set, msg.stable_seating_set)
     msg.min_effort_impulse = np.array(result.min_effort.impulse, dtype=np.float64)
@@ -147,6 +156,7 @@ def error_to_msg(status: int, message: str, msg):
     msg.status = int(status)
     msg.message = str(message)
     msg.time_budget_reached = False
+    msg.verified = False
     empty_impulse_set_msg(msg.seating_set)
     empty_impulse_set_msg(msg.stable_seating_set)
     msg.min_effort_impulse = np.full(3, math.nan)
@@ -166,4 +176,4 @@ def plan_from_msg(msg) -> PlanFields:
         min_effort_impulse=impulse,
         push_points=tuple(push_point_from_msg(p) for p in msg.push_points),
         region=region_from_msg(msg), planning_time=float(msg.planning_time),
-        time_budget_reached=bool(msg.time_budget_reached))
+        time_budget_reached=bool(msg.time_budget_reached), verified=bool(msg.verified))

@@ -5,10 +5,13 @@ The library's push points (``seating_planner`` ranking) and region pieces
 (``PushRegionResult.pieces``) are read by attribute, so any object with the
 documented fields converts.  The way back gives :class:`PushPointFields` and
 :class:`RegionPiece`: exactly the fields a message carries (the library's
-push point also holds its 3-D impulse, which the message does not).
+push point also holds its 3-D impulse, which the message does not).  The
+verification fields (execution, force, hold_time, success figures, outcome,
+source) convert both ways; a 2-D force travels as a ``Vector3`` with z = 0.
 """
 
 from dataclasses import dataclass
+import math
 from typing import Any, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
@@ -28,6 +31,15 @@ REGION_NAMES = {code: name for name, code in REGION_CODES.items()}
 
 SCALAR_FIELDS = ('tau', 'min_impulse', 'max_impulse', 'angular_margin', 'magnitude_tolerance',
                  'position_tolerance', 'score', 'certain_min_impulse', 'certain_max_impulse')
+#: Float fields of the verification (NaN when unverified).
+VERIFY_FIELDS = ('hold_time', 'success_rate', 'success_lower')
+#: String fields of the verification.
+TEXT_FIELDS = ('execution', 'outcome', 'source')
+#: The verification fields of an unverified push (``PushPoint.msg``): an object without
+#: them converts with these values.
+UNVERIFIED = {'execution': 'hold', 'force': (math.nan, math.nan), 'hold_time': math.nan,
+              'success_rate': math.nan, 'success_lower': math.nan, 'rollouts': 0,
+              'outcome': '', 'source': 'region'}
 
 
 @dataclass(frozen=True)
@@ -49,6 +61,16 @@ class PushPointFields:
         ``'unchecked'``, ``'certain'``, ``'ambiguous'`` or ``'fails'``.
     certain_min_impulse, certain_max_impulse : float
         NaN when unchecked or never certain.
+    execution : str
+        ``'hold'`` or ``'strike'``.
+    force : numpy.ndarray
+        ``(2,)`` force to hold [N], fixture frame; NaN for a strike push.
+    hold_time, success_rate, success_lower : float
+        [s], [-], [-]; NaN when unverified.
+    rollouts : int
+        Rollouts of the verification (0: unverified).
+    outcome, source : str
+        As documented in ``PushPoint.msg``.
 
     """
 
@@ -66,6 +88,14 @@ class PushPointFields:
     certainty: str
     certain_min_impulse: float
     certain_max_impulse: float
+    execution: str
+    force: np.ndarray
+    hold_time: float
+    success_rate: float
+    success_lower: float
+    rollouts: int
+    outcome: str
+    source: str
 
 
 @dataclass(frozen=True)
@@ -88,7 +118,11 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
         With ``position`` and ``direction`` ``(2,)``, ``segment``, ``tau``,
         ``min_impulse``, ``max_impulse`` (inf: unbounded), ``angular_margin``,
         ``magnitude_tolerance``, ``position_tolerance``, ``score``, ``impulse``
-        ``(3,)``, ``certainty``, ``certain_min_impulse`` and ``certain_max_impulse``.
+        ``(3,)``, ``certainty``, ``certain_min_impulse``, ``certain_max_impulse``,
+        and the verification fields ``execution``, ``force`` ``(2,)`` [N],
+        ``hold_time``, ``success_rate``, ``success_lower``, ``rollouts``,
+        ``outcome`` and ``source`` (:class:`seating_planner.ranking.PushPoint`;
+        an object without them converts as an unverified push, :data:`UNVERIFIED`).
     msg : seating_planner_interfaces.msg.PushPoint, optional
         Filled in place when given.
 
@@ -108,6 +142,13 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
         setattr(msg, name, float(getattr(point, name)))
     msg.impulse = np.asarray(point.impulse, dtype=np.float64)
     msg.certainty = str(point.certainty)
+    force = getattr(point, 'force', UNVERIFIED['force'])
+    msg.force.x, msg.force.y, msg.force.z = float(force[0]), float(force[1]), 0.0
+    for name in VERIFY_FIELDS:
+        setattr(msg, name, float(getattr(point, name, UNVERIFIED[name])))
+    msg.rollouts = int(getattr(point, 'rollouts', 0))
+    for name in TEXT_FIELDS:
+        setattr(msg, name, str(getattr(point, name, UNVERIFIED[name])))
     return msg
 
 
@@ -116,11 +157,15 @@ def push_point_from_msg(msg: PushPointMsg) -> PushPointFields:
     position = np.array([msg.position.x, msg.position.y])
     direction = np.array([msg.direction.x, msg.direction.y])
     impulse = np.array(msg.impulse, dtype=float)
-    for arr in (position, direction, impulse):
+    force = np.array([msg.force.x, msg.force.y])
+    for arr in (position, direction, impulse, force):
         arr.setflags(write=False)
     return PushPointFields(position=position, direction=direction, segment=int(msg.segment),
-                           impulse=impulse, certainty=str(msg.certainty),
-                           **{name: float(getattr(msg, name)) for name in SCALAR_FIELDS})
+                           impulse=impulse, certainty=str(msg.certainty), force=force,
+                           rollouts=int(msg.rollouts),
+                           **{name: float(getattr(msg, name))
+                              for name in SCALAR_FIELDS + VERIFY_FIELDS},
+                           **{name: str(getattr(msg, name)) for name in TEXT_FIELDS})
 
 
 def push_points_to_msgs(points: Iterable[Any]) -> list:

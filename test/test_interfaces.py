@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
 from rclpy.serialization import serialize_message
+from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import Fixel
 from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.msg import ImpulseSet
@@ -26,6 +27,7 @@ STATUS = {
     'STATUS_DEGENERATE_FIXTURE': 3,
     'STATUS_NO_PUSH_REGION': 4,
     'STATUS_STALE_INPUT': 5,
+    'STATUS_NO_ROBUST_PUSH': 6,
     'STATUS_INTERNAL_ERROR': 255,
 }
 REGION = {'REGION_OUT': 0, 'REGION_IN': 1, 'REGION_PARTIAL': 2}
@@ -34,6 +36,7 @@ RESULT_FIELDS = {
     'status': 'uint8',
     'message': 'string',
     'time_budget_reached': 'boolean',
+    'verified': 'boolean',
     'seating_set': 'seating_planner_interfaces/ImpulseSet',
     'stable_seating_set': 'seating_planner_interfaces/ImpulseSet',
     'min_effort_impulse': 'double[3]',
@@ -59,12 +62,27 @@ RESULT_FIELDS = {
                  'max_impulse': 'double', 'angular_margin': 'double',
                  'magnitude_tolerance': 'double', 'position_tolerance': 'double',
                  'score': 'double', 'impulse': 'double[3]', 'certainty': 'string',
-                 'certain_min_impulse': 'double', 'certain_max_impulse': 'double'}),
+                 'certain_min_impulse': 'double', 'certain_max_impulse': 'double',
+                 'execution': 'string', 'force': 'geometry_msgs/Vector3', 'hold_time': 'double',
+                 'success_rate': 'double', 'success_lower': 'double', 'rollouts': 'uint32',
+                 'outcome': 'string', 'source': 'string'}),
     (SeatingPlan, {'header': 'std_msgs/Header', **RESULT_FIELDS}),
     (PlanSeating.Request, {'use_request_inputs': 'boolean', 'part_pose': 'geometry_msgs/Pose',
                            'fixels': 'sequence<seating_planner_interfaces/Fixel>',
                            'max_push_points': 'uint32'}),
     (PlanSeating.Response, RESULT_FIELDS),
+    (PlanVerifiedPushes.Goal, {
+        'use_request_inputs': 'boolean', 'part_pose': 'geometry_msgs/Pose',
+        'fixels': 'sequence<seating_planner_interfaces/Fixel>', 'max_push_points': 'uint32',
+        'time_budget': 'double', 'execution_mode': 'string', 'seat_tolerance': 'double',
+        'rollouts': 'uint32', 'pose_uncertainty': 'sequence<double>',
+        'friction_uncertainty': 'sequence<double>', 'candidates': 'uint32', 'seed': 'uint32'}),
+    (PlanVerifiedPushes.Result, {'plan': 'seating_planner_interfaces/SeatingPlan',
+                                 'partial': 'boolean', 'cancelled': 'boolean'}),
+    (PlanVerifiedPushes.Feedback, {
+        'candidates_checked': 'uint32', 'candidates_total': 'uint32',
+        'rollouts_done': 'uint32', 'rollouts_total': 'uint32', 'elapsed': 'double',
+        'has_best': 'boolean', 'best': 'seating_planner_interfaces/PushPoint'}),
 ])
 def test_fields(cls, fields):
     assert cls.get_fields_and_field_types() == fields
@@ -127,7 +145,9 @@ def _push_point(i):
         direction=Vector3(x=0.6, y=0.8, z=0.0),
         segment=i, tau=0.25 * i, min_impulse=0.1, max_impulse=math.inf,
         angular_margin=0.3, magnitude_tolerance=math.inf, position_tolerance=0.004,
-        score=1.0 / (1 + i))
+        score=1.0 / (1 + i), execution='hold', force=Vector3(x=0.3 * i, y=0.4),
+        hold_time=0.5, success_rate=0.75, success_lower=0.6, rollouts=32, outcome='seated',
+        source='vertex')
 
 
 def _fill_result(msg):
@@ -143,6 +163,7 @@ def _fill_result(msg):
     msg.region_status = [SeatingPlan.REGION_OUT, SeatingPlan.REGION_IN,
                          SeatingPlan.REGION_PARTIAL]
     msg.planning_time = 0.0125
+    msg.verified = True
     return msg
 
 
@@ -210,3 +231,23 @@ def test_installed_in_this_prefix():
     index = Path(sys.prefix) / 'share' / 'ament_index' / 'resource_index'
     assert (index / 'packages' / 'seating_planner_interfaces').exists()
     assert (index / 'rosidl_interfaces' / 'seating_planner_interfaces').exists()
+
+
+def test_action_goal_and_result_round_trip():
+    goal = PlanVerifiedPushes.Goal(use_request_inputs=True, max_push_points=3, time_budget=5.0,
+                                   execution_mode='strike', seat_tolerance=2e-3, rollouts=16,
+                                   pose_uncertainty=[0.001, 0.002, 0.01],
+                                   friction_uncertainty=[0.2], candidates=4, seed=7)
+    goal.fixels = [Fixel(position=Point(x=1.0), normal=Vector3(y=1.0), friction=0.1)]
+    back = deserialize_message(serialize_message(goal), PlanVerifiedPushes.Goal)
+    assert back == goal and list(back.pose_uncertainty) == [0.001, 0.002, 0.01]
+    result = PlanVerifiedPushes.Result(partial=True, cancelled=True)
+    _fill_result(result.plan)
+    back = deserialize_message(serialize_message(result), PlanVerifiedPushes.Result)
+    _assert_result_equal(back.plan, result.plan)
+    assert back.partial and back.cancelled and back.plan.verified
+    feedback = PlanVerifiedPushes.Feedback(candidates_checked=2, candidates_total=10,
+                                           rollouts_done=40, rollouts_total=320,
+                                           has_best=True, best=_push_point(1))
+    assert deserialize_message(serialize_message(feedback),
+                               PlanVerifiedPushes.Feedback) == feedback

@@ -92,6 +92,31 @@ def assert_same_push_point(lib, fields) -> None:
                               equal_nan=True), name
     assert np.array_equal(fields.impulse, np.asarray(lib.impulse, dtype=float))
     assert fields.certainty == lib.certainty
+    lib = SimpleNamespace(**{**ma.push.UNVERIFIED, **vars(lib)})  # TRANSITIONAL (issue11)
+    assert fields.execution == lib.execution and fields.source == lib.source
+    assert fields.outcome == lib.outcome and fields.rollouts == lib.rollouts
+    assert np.array_equal(fields.force, np.asarray(lib.force, dtype=float), equal_nan=True)
+    for name in ma.push.VERIFY_FIELDS:
+        assert np.array_equal(getattr(fields, name), float(getattr(lib, name)),
+                              equal_nan=True), name
+
+
+def verified(obj, **fields):
+    """Return ``obj`` (a library dataclass) with verification fields set."""
+    try:
+        return dataclasses.replace(obj, **fields)
+    except TypeError:  # TRANSITIONAL until issue11 lands: the library lacks the fields
+        return SimpleNamespace(**{**vars(obj), **fields})
+
+
+def verified_push_point(i: int, execution: str = 'hold') -> PushPoint:
+    """Return a made-up push point as the verification fills it."""
+    force = np.array([1.5 * i, -2.0]) if execution == 'hold' else np.full(2, math.nan)
+    return verified(fake_push_point(i), execution=execution, force=force,
+                    hold_time=0.25 * i if execution == 'hold' else math.nan,
+                    success_rate=0.9, success_lower=0.5 + 0.01 * i, rollouts=32 + i,
+                    outcome='seated' if i % 2 else 'jammed: contacts 1, 2 hold, gap 3 open 4.2 mm',
+                    source=('region', 'boundary', 'vertex')[i % 3])
 
 
 # ------------------------------------------------------------------------------ pose
@@ -292,6 +317,30 @@ def test_push_point_round_trip(unbounded, index):
     assert_same_push_point(point, ma.push_point_from_msg(msg))
 
 
+@pytest.mark.parametrize('execution', ['hold', 'strike'])
+@pytest.mark.parametrize('index', [1, 2, 3])
+def test_verified_push_point_round_trip(execution, index):
+    point = verified_push_point(index, execution)
+    msg = ma.push_point_to_msg(point)
+    assert msg.force.z == 0.0 and msg.execution == execution
+    if execution == 'hold':
+        assert (msg.force.x, msg.force.y) == (1.5 * index, -2.0)
+    else:
+        assert math.isnan(msg.force.x) and math.isnan(msg.force.y)
+    assert msg.rollouts == 32 + index and msg.success_lower == 0.5 + 0.01 * index
+    back = ma.push_point_from_msg(msg)
+    assert_same_push_point(point, back)
+    assert not back.force.flags.writeable
+
+
+def test_unverified_push_point_carries_the_unverified_values():
+    fields = ma.push_point_from_msg(ma.push_point_to_msg(fake_push_point(1)))
+    assert (fields.execution, fields.rollouts, fields.outcome, fields.source) == \
+        ('hold', 0, '', 'region')
+    assert np.isnan(fields.force).all()
+    assert all(math.isnan(getattr(fields, name)) for name in ma.push.VERIFY_FIELDS)
+
+
 def test_library_push_points_round_trip(curved_result):
     assert curved_result.push_points
     msgs = ma.push_points_to_msgs(curved_result.push_points)
@@ -368,6 +417,30 @@ def test_plan_no_push_region_status_keeps_the_sets(example2_result):
     assert msg.status == ma.STATUS_NO_PUSH_REGION
     assert msg.message == 'no point of the boundary seats the part'
     assert_same_set(ma.impulse_set_from_msg(msg.seating_set), result.seating.seating_set)
+
+
+def test_plan_no_robust_push_status_keeps_the_push_points(example2_result):
+    points = tuple(verified_push_point(i) for i in range(3))
+    result = verified(example2_result, status='no_robust_push', verified=True,
+                      push_points=points, message='no push reached success_lower >= 0.5')
+    msg = ma.plan_to_msg(result, SeatingPlan())
+    assert msg.status == ma.STATUS_NO_ROBUST_PUSH and msg.verified
+    assert ma.status_name(msg.status) == 'NO_ROBUST_PUSH'
+    fields = ma.plan_from_msg(msg)
+    assert fields.verified and fields.message == 'no push reached success_lower >= 0.5'
+    for lib, got in zip(points, fields.push_points, strict=True):
+        assert_same_push_point(lib, got)
+    ma.error_to_msg(ma.STATUS_INTERNAL_ERROR, 'boom', msg)
+    assert not msg.verified
+
+
+def test_plan_verification_stopped_early_says_so_even_when_ok(example2_result):
+    result = verified(example2_result, status='ok', verified=True, verification_cancelled=True,
+                      message='verification cancelled after 2 of 10 candidates')
+    msg = ma.plan_to_msg(result, PlanSeating.Response())
+    assert msg.status == ma.STATUS_OK and msg.verified
+    assert msg.message == 'verification cancelled after 2 of 10 candidates'
+    assert not ma.plan_to_msg(example2_result, SeatingPlan()).verified
 
 
 def test_plan_unknown_status_is_refused(example2_result):

@@ -43,3 +43,37 @@ string certainty
 # NaN when unchecked or never certain.
 float64 certain_min_impulse
 float64 certain_max_impulse
+
+# --- Execution and verification (the PlanVerifiedPushes action fills these; ~/plan,
+# ~/plan_result and unverified pushes carry the defaults: execution "hold", force NaN,
+# hold_time, success_rate and success_lower NaN, rollouts 0, outcome "", source "region").
+
+# How the robot executes the push: "hold" (press with force along direction and keep
+# pressing for hold_time) or "strike" (apply impulse, then let go).
+string execution
+
+# Force to hold [N], fixture frame (z is 0): along direction for a hold push; NaN for a
+# strike push.
+geometry_msgs/Vector3 force
+
+# Time after which the part was seated and at rest in simulation, pushed as above [s];
+# NaN when unverified or when it never seated.
+float64 hold_time
+
+# Fraction of the verification rollouts (sampled pose and friction errors) in which the
+# push seated the part [-]; NaN when unverified.
+float64 success_rate
+
+# 95 % Wilson lower bound of success_rate over the rollouts [-]; NaN when unverified.
+float64 success_lower
+
+# Number of rollouts the push was verified with (0: unverified).
+uint32 rollouts
+
+# Outcome of the rollouts: "" unverified, "seated", else the most frequent failure, e.g.
+# "jammed: contacts 1, 2 hold, gap 3 open 4.2 mm" or "left the fixture".
+string outcome
+
+# Where the candidate came from: "region" (the one-step pushing region), "boundary" or
+# "vertex".
+string source

@@ -11,6 +11,9 @@ uint8 STATUS_INVALID_INPUT=2
 uint8 STATUS_DEGENERATE_FIXTURE=3
 uint8 STATUS_NO_PUSH_REGION=4
 uint8 STATUS_STALE_INPUT=5
+# Verification ran (action PlanVerifiedPushes) and no push reached a success
+# lower bound of 0.5; push_points are still listed, best first.
+uint8 STATUS_NO_ROBUST_PUSH=6
 uint8 STATUS_INTERNAL_ERROR=255
 uint8 status
 
@@ -21,6 +24,10 @@ string message
 # the push region may then have partial pieces longer than the resolution, and push
 # points not checked by then are unchecked; message says how far planning got.
 bool time_budget_reached
+
+# True when the push points were verified in time-resolved simulation (only the
+# PlanVerifiedPushes action verifies; ~/plan and ~/plan_result never do).
+bool verified
 
 # Impulses that seat the part, and the subset that seats it stably.
 ImpulseSet seating_set
