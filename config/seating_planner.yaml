@@ -26,3 +26,15 @@ seating_planner:
       time_budget: 1.0          # [s] per plan; then the result is partial (says its message)
     fixture_frame: fixture      # frame_id required on part_pose and fixels
     max_input_age: 1.0          # [s]; older part poses give STATUS_STALE_INPUT; 0: no check
+    # Verified plans (action ~/plan_verified; ~/plan and the topics never verify): the
+    # defaults of a PlanVerifiedPushes goal (a goal's zero / empty field means this value).
+    execution:
+      mode: hold                # hold: a constant force until seated | strike: an impulse
+      seat_tolerance: 0.001     # gaps within this fraction of the part size count as seated
+    verify:
+      rollouts: 32              # MuJoCo rollouts per fully verified candidate push
+      pose_uncertainty: [0.003, 0.003, 0.003]   # +- dx [m], dy [m], dtheta [rad]
+      friction_uncertainty: 0.2  # +- relative error of every fixel friction
+      candidates: 10            # candidates verified with all rollouts
+      seed: 0                   # equal seeds give equal verified plans
+      time_budget: 60.0         # [s] per verified plan; then the result is partial

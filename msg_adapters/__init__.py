@@ -16,6 +16,7 @@ from .plan import (
     status_name, STATUS_NO_INPUT, STATUS_NO_PUSH_REGION, STATUS_NO_ROBUST_PUSH, STATUS_OK,
     STATUS_STALE_INPUT)
 from .pose import PLANAR_TOLERANCE, pose_from_msg, pose_to_msg, QUATERNION_TOLERANCE
+from .progress import progress_to_feedback
 from .push import (
     push_point_from_msg, push_point_to_msg, push_points_to_msgs, PushPointFields, REGION_CODES,
     region_from_msg, region_to_msg, RegionPiece)
@@ -24,7 +25,8 @@ __all__ = [
     'empty_impulse_set_msg', 'error_message', 'error_to_msg', 'fixel_array_to_msg',
     'fixel_from_msg', 'fixel_to_msg', 'fixels_from_msgs', 'impulse_set_from_msg',
     'impulse_set_to_msg', 'PLANAR_TOLERANCE', 'plan_from_msg', 'plan_markers', 'plan_to_msg',
-    'PlanFields', 'pose_from_msg', 'pose_to_msg', 'push_point_from_msg', 'push_point_to_msg',
+    'PlanFields', 'pose_from_msg', 'pose_to_msg', 'progress_to_feedback',
+    'push_point_from_msg', 'push_point_to_msg',
     'push_points_to_msgs', 'PushPointFields', 'QUATERNION_TOLERANCE', 'REGION_CODES',
     'region_from_msg', 'region_to_msg', 'RegionPiece', 'RESULT_STATUS',
     'STATUS_DEGENERATE_FIXTURE', 'STATUS_INTERNAL_ERROR', 'STATUS_INVALID_INPUT',

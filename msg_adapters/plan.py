@@ -139,10 +139,11 @@ def plan_to_msg(result, msg):
     msg.status = RESULT_STATUS[result.status]
     reached = bool(result.time_budget_reached)
     msg.time_budget_reached = reached
-    msg.verified = bool(getattr(result, 'verified', False))
-    # A plan cut short (time budget, or a verification stopped early) says so, even when OK.
-    short = reached or bool(getattr(result, 'verification_cancelled', False))
-    msg.message = '' if result.status == 'ok' and not short else str(result.message)
+    msg.verified = bool(result.verified)
+    # A plan cut short (time budget, or a verification stopped early) says so, even when OK;
+    # a verified plan says what the verification found.
+    said = reached or msg.verified or bool(result.verification_cancelled)
+    msg.message = '' if result.status == 'ok' and not said else str(result.message)
     impulse_set_to_msg(result.seating.seating_set, msg.seating_set)
     impulse_set_to_msg(result.seating.stable_seating_set, msg.stable_seating_set)
     msg.min_effort_impulse = np.array(result.min_effort.impulse, dtype=np.float64)

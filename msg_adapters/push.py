@@ -11,7 +11,6 @@ source) convert both ways; a 2-D force travels as a ``Vector3`` with z = 0.
 """
 
 from dataclasses import dataclass
-import math
 from typing import Any, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
@@ -35,11 +34,6 @@ SCALAR_FIELDS = ('tau', 'min_impulse', 'max_impulse', 'angular_margin', 'magnitu
 VERIFY_FIELDS = ('hold_time', 'success_rate', 'success_lower')
 #: String fields of the verification.
 TEXT_FIELDS = ('execution', 'outcome', 'source')
-#: The verification fields of an unverified push (``PushPoint.msg``): an object without
-#: them converts with these values.
-UNVERIFIED = {'execution': 'hold', 'force': (math.nan, math.nan), 'hold_time': math.nan,
-              'success_rate': math.nan, 'success_lower': math.nan, 'rollouts': 0,
-              'outcome': '', 'source': 'region'}
 
 
 @dataclass(frozen=True)
@@ -121,8 +115,7 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
         ``(3,)``, ``certainty``, ``certain_min_impulse``, ``certain_max_impulse``,
         and the verification fields ``execution``, ``force`` ``(2,)`` [N],
         ``hold_time``, ``success_rate``, ``success_lower``, ``rollouts``,
-        ``outcome`` and ``source`` (:class:`seating_planner.ranking.PushPoint`;
-        an object without them converts as an unverified push, :data:`UNVERIFIED`).
+        ``outcome`` and ``source`` (:class:`seating_planner.ranking.PushPoint`).
     msg : seating_planner_interfaces.msg.PushPoint, optional
         Filled in place when given.
 
@@ -142,13 +135,13 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
         setattr(msg, name, float(getattr(point, name)))
     msg.impulse = np.asarray(point.impulse, dtype=np.float64)
     msg.certainty = str(point.certainty)
-    force = getattr(point, 'force', UNVERIFIED['force'])
+    force = point.force
     msg.force.x, msg.force.y, msg.force.z = float(force[0]), float(force[1]), 0.0
     for name in VERIFY_FIELDS:
-        setattr(msg, name, float(getattr(point, name, UNVERIFIED[name])))
-    msg.rollouts = int(getattr(point, 'rollouts', 0))
+        setattr(msg, name, float(getattr(point, name)))
+    msg.rollouts = int(point.rollouts)
     for name in TEXT_FIELDS:
-        setattr(msg, name, str(getattr(point, name, UNVERIFIED[name])))
+        setattr(msg, name, str(getattr(point, name)))
     return msg
 
 

@@ -11,7 +11,11 @@ Interface (node name ``seating_planner``):
 * subscribes ``fixels`` (``seating_planner_interfaces/FixelArray``, keep last
   1, reliable, transient local, so a node started late still gets the fixture;
   the publisher must be transient local too);
-* service ``~/plan`` (``seating_planner_interfaces/PlanSeating``);
+* service ``~/plan`` (``seating_planner_interfaces/PlanSeating``): fast, never
+  verifies in simulation;
+* action ``~/plan_verified`` (``seating_planner_interfaces/PlanVerifiedPushes``):
+  the same plan with its pushes verified in time-resolved simulation under pose
+  and friction errors (see "Verified plans" below);
 * publishes ``~/plan_result`` (``SeatingPlan``, transient local) after every
   topic-driven replan, and ``~/markers`` (``visualization_msgs/MarkerArray``,
   transient local) with the boundary coloured by push-region status, the push
@@ -55,6 +59,23 @@ cast, and magnitudes above :data:`seating_planner.scenario.MAX_MAGNITUDE`
 (friction :data:`~seating_planner.scenario.MAX_FRICTION`) are refused naming
 the field.
 
+Verified plans (``~/plan_verified``): a goal's zero, empty-string or
+empty-array field means the node's parameter (``execution.*``, ``verify.*``,
+``push_region.max_push_points``; ``time_budget`` is ``verify.time_budget``),
+any other value overrides it for that goal and is checked like the parameter.
+Feedback is published after every batch of rollouts (rollouts done and
+planned, candidates, the best push so far).  One goal runs at a time: a new
+goal preempts the running one, which stops after its current batch and ends
+ABORTED with its partial result (``cancelled`` and ``partial`` set, message
+"preempted by a newer goal"); a canceled goal stops the same way and ends
+CANCELED.  A goal that reaches its time budget ends SUCCEEDED with
+``partial`` set.  Invalid goal values, bad inputs and internal errors end the
+goal ABORTED with the status and message in its result.  The goal runs on a
+planner of its own in a thread of the node's MultiThreadedExecutor, so the
+topics and ``~/plan`` keep being served meanwhile (default callback group;
+the action's goal and cancel callbacks have a group of their own); rclpy runs
+execute callbacks outside the callback groups, so a lock serialises the goals.
+
 Errors never leave a callback: library errors become their status code with
 the library's message (``fixels:`` in front of a degenerate-fixture message
 that names no field); anything unexpected becomes STATUS_INTERNAL_ERROR and
@@ -67,9 +88,10 @@ node is destroyed and ``main`` returns 0.
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+import threading
 import time
 import traceback
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Callable, Dict, Optional, Tuple, Union
 
 from geometry_msgs.msg import PoseStamped
 import msg_adapters as ma
@@ -77,9 +99,11 @@ import numpy as np
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult)
 import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -89,8 +113,10 @@ from seating_planner.geometry import Boundary
 from seating_planner.model import as_scalar, Part, problem_from_fixels
 from seating_planner.planner import Planner
 from seating_planner.scenario import (
-    check_fixels, check_magnitude, INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, PusherConfig,
-    PushRegionConfig, Scenario, TIME_STEP_RANGE)
+    check_fixels, check_magnitude, EXECUTION_MODES, ExecutionConfig, INERTIA_RANGE, MASS_RANGE,
+    MAX_FRICTION, MAX_ROLLOUTS, MAX_VERIFY_CANDIDATES, PusherConfig, PushRegionConfig,
+    Scenario, TIME_STEP_RANGE, VerifyConfig)
+from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 from visualization_msgs.msg import MarkerArray
@@ -116,10 +142,25 @@ MAX_REMEMBERED_ERRORS = 100
 #: Smallest accepted ``push_region.resolution`` [m] (finer ones are refused: out of range).
 MIN_RESOLUTION = 1e-6
 
+#: Threads of the node's MultiThreadedExecutor: a verified goal's execution, the topics and
+#: ``~/plan`` (default callback group), the action's goal and cancel requests (its own
+#: group), and a preempting goal waiting for the one it replaces to stop.
+EXECUTOR_THREADS = 4
+
+#: Largest ``execution.seat_tolerance`` [-] (:class:`seating_planner.scenario.ExecutionConfig`
+#: refuses larger ones; the lower bound, > 0, is the library's check too).
+MAX_SEAT_TOLERANCE = 0.5
+#: Largest ``verify.seed`` (the library's bound).
+MAX_SEED = 2 ** 63 - 1
+
 
 def _range(low: float, high: float) -> Dict[str, list]:
     return {'floating_point_range': [FloatingPointRange(from_value=low, to_value=high,
                                                         step=0.0)]}
+
+
+def _integers(low: int, high: int) -> Dict[str, list]:
+    return {'integer_range': [IntegerRange(from_value=low, to_value=high, step=1)]}
 
 
 #: (name, default, type, description, descriptor extras).  The defaults are the paper's
@@ -175,6 +216,33 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      'Largest accepted age of a part pose, node clock now() minus header.stamp (receipt '
      'time when the stamp is zero) [s]; older poses give STATUS_STALE_INPUT; 0 disables.',
      _range(0.0, 1e9)),
+    # Execution and verification: the defaults of a PlanVerifiedPushes goal (~/plan_verified);
+    # ~/plan and the topic-driven replanning never verify.
+    ('execution.mode', 'hold', ParameterType.PARAMETER_STRING,
+     "How the robot executes a push: 'hold' (press along the push direction with a constant "
+     "force until the part is seated and at rest) or 'strike' (apply the impulse, let go).",
+     {'additional_constraints': 'one of ' + ', '.join(repr(m) for m in EXECUTION_MODES)}),
+    ('execution.seat_tolerance', 1e-3, ParameterType.PARAMETER_DOUBLE,
+     'Gaps within this fraction of the part size count as seated [-], > 0.',
+     _range(0.0, MAX_SEAT_TOLERANCE)),
+    ('verify.rollouts', 32, ParameterType.PARAMETER_INTEGER,
+     'Rollouts (time-resolved simulations under sampled pose and friction errors) per fully '
+     'verified candidate push.', _integers(1, MAX_ROLLOUTS)),
+    ('verify.pose_uncertainty', [0.003, 0.003, 0.003], ParameterType.PARAMETER_DOUBLE_ARRAY,
+     'Error of the part pose sampled in the rollouts, +- uniform: dx [m], dy [m], '
+     'dtheta [rad].', {'additional_constraints': '3 finite values >= 0 (dtheta at most 1)'}),
+    ('verify.friction_uncertainty', 0.2, ParameterType.PARAMETER_DOUBLE,
+     'Relative error of every fixel friction sampled in the rollouts, +- uniform [-].',
+     _range(0.0, 1.0)),
+    ('verify.candidates', 10, ParameterType.PARAMETER_INTEGER,
+     'Candidate pushes verified with all verify.rollouts (the others are screened with a few).',
+     _integers(1, MAX_VERIFY_CANDIDATES)),
+    ('verify.seed', 0, ParameterType.PARAMETER_INTEGER,
+     'Seed of the sampled errors: equal seeds give equal verified plans.',
+     _integers(0, MAX_SEED)),
+    ('verify.time_budget', 60.0, ParameterType.PARAMETER_DOUBLE,
+     'Time budget of a verified plan (planning and verification) [s]: at the deadline the '
+     'goal returns what it has verified, marked partial.', _range(1e-3, 3600.0)),
 )
 PARAMETER_NAMES = tuple(p[0] for p in PARAMETERS)
 DEFAULTS = {p[0]: p[1] for p in PARAMETERS}
@@ -244,6 +312,9 @@ class NodeConfig:
     push_region: PushRegionConfig
     fixture_frame: str
     max_input_age: float
+    execution: ExecutionConfig
+    verify: VerifyConfig
+    verify_time_budget: float
 
     @classmethod
     def from_values(cls, values: Dict[str, Any]) -> 'NodeConfig':
@@ -296,10 +367,25 @@ class NodeConfig:
                 check_certainty=values['push_region.check_certainty'],
                 time_budget=values['push_region.time_budget']),
             fixture_frame=frame,
-            max_input_age=as_scalar(values['max_input_age'], 'max_input_age', minimum=0.0))
+            max_input_age=as_scalar(values['max_input_age'], 'max_input_age', minimum=0.0),
+            execution=ExecutionConfig(mode=values['execution.mode'],
+                                      seat_tolerance=values['execution.seat_tolerance']),
+            verify=VerifyConfig(rollouts=values['verify.rollouts'],
+                                pose_uncertainty=tuple(values['verify.pose_uncertainty']),
+                                friction_uncertainty=values['verify.friction_uncertainty'],
+                                candidates=values['verify.candidates'],
+                                seed=values['verify.seed']),
+            verify_time_budget=values['verify.time_budget'])
 
-    def scenario(self, pose, fixels, max_push_points: int = 0) -> Scenario:
-        """Return the scenario of the part at ``pose`` (at rest) against ``fixels``."""
+    def scenario(self, pose, fixels, max_push_points: int = 0,
+                 verified: bool = False) -> Scenario:
+        """
+        Return the scenario of the part at ``pose`` (at rest) against ``fixels``.
+
+        With ``verified`` the scenario carries the execution and verification
+        settings and the time budget ``verify_time_budget``; otherwise
+        verification is off (the fast plan of ``~/plan`` and the topics).
+        """
         part = Part(mass=self.mass, inertia=self.inertia, velocity=(0.0, 0.0, 0.0), pose=pose,
                     boundary=self.boundary)
         check_fixels(part, fixels)
@@ -307,8 +393,76 @@ class NodeConfig:
         region = self.push_region
         if max_push_points:
             region = replace(region, max_push_points=int(max_push_points))
+        if not verified:
+            return Scenario(problem=problem, pusher=self.pusher, push_region=region,
+                            fixels=tuple(fixels), name=NODE_NAME)
+        region = replace(region, time_budget=self.verify_time_budget)
         return Scenario(problem=problem, pusher=self.pusher, push_region=region,
-                        fixels=tuple(fixels), name=NODE_NAME)
+                        fixels=tuple(fixels), name=NODE_NAME, execution=self.execution,
+                        verify=self.verify)
+
+
+#: Goal fields of PlanVerifiedPushes that override a parameter when set (non-zero, non-empty).
+GOAL_PARAMETERS = (
+    ('max_push_points', 'push_region.max_push_points'),
+    ('time_budget', 'verify.time_budget'),
+    ('execution_mode', 'execution.mode'),
+    ('seat_tolerance', 'execution.seat_tolerance'),
+    ('rollouts', 'verify.rollouts'),
+    ('pose_uncertainty', 'verify.pose_uncertainty'),
+    ('friction_uncertainty', 'verify.friction_uncertainty'),
+    ('candidates', 'verify.candidates'),
+    ('seed', 'verify.seed'),
+)
+
+
+def goal_config(values: Dict[str, Any], goal) -> NodeConfig:
+    """
+    Return the configuration of a PlanVerifiedPushes goal: ``values`` overridden by the goal.
+
+    A goal field that is zero, empty ('') or an empty array leaves its parameter
+    (:data:`GOAL_PARAMETERS`) in force; any other value replaces it and is checked
+    exactly like the parameter (its range, then the library's own check).
+
+    Raises
+    ------
+    InvalidInputError
+        A goal value is invalid; ``field`` is the goal's field name.
+
+    """
+    values = dict(values)
+    given = {}
+    for goal_field, name in GOAL_PARAMETERS:
+        raw = getattr(goal, goal_field)
+        if isinstance(raw, str):
+            value = raw.strip()
+            if not value:
+                continue
+        elif isinstance(raw, (int, float)):
+            if raw == 0:
+                continue
+            value = raw
+        else:  # a float64[] field: empty means the parameter
+            items = [float(v) for v in raw]
+            if not items:
+                continue
+            size = 1 if goal_field == 'friction_uncertainty' else 3
+            if len(items) != size:
+                raise InvalidInputError(
+                    f'expected {size} value{"s" if size > 1 else ""} (or none for the '
+                    f'parameter {name}), got {len(items)}', field=goal_field)
+            value = items[0] if size == 1 else items
+        given[name] = goal_field
+        values[name] = value
+    try:
+        return NodeConfig.from_values(values)
+    except InvalidInputError as exc:
+        for name, goal_field in given.items():
+            if exc.field == name or (exc.field or '').startswith(name + '['):
+                raise InvalidInputError(
+                    exc.message.replace(f'Parameter {name} ', ''),
+                    field=goal_field + exc.field[len(name):]) from None
+        raise
 
 
 class SeatingPlannerNode(Node):
@@ -341,6 +495,7 @@ class SeatingPlannerNode(Node):
         self._fixels: Optional[FixelArray] = None
         self._dirty = False
         self._reported = set()
+        self._reported_lock = threading.Lock()
         #: Number of topic-driven plans published on ``~/plan_result``.
         self.plan_count = 0
         #: The last ``SeatingPlan`` published.
@@ -358,6 +513,25 @@ class SeatingPlannerNode(Node):
         self._fixels_sub = self.create_subscription(
             FixelArray, 'fixels', self._on_fixels, LATCHED_QOS)
         self._service = self.create_service(PlanSeating, '~/plan', self._on_plan)
+        # ~/plan_verified: its own planner (a Planner is not thread-safe; the one above serves
+        # the topics and ~/plan), its goal and cancel callbacks in their own group.  rclpy runs
+        # an execute callback as an executor task outside every callback group, so goals are
+        # serialised by a lock: one verification runs at a time.
+        self._verify_planner = Planner(logger=self.get_logger(), frictional_stability=False)
+        self._verify_lock = threading.Lock()
+        self._goal_lock = threading.Lock()
+        self._current_goal = None
+        #: Goals preempted by a newer one (their ids; cleared when they end).
+        self._preempted = set()
+        self._action_server = ActionServer(
+            self, PlanVerifiedPushes, '~/plan_verified', execute_callback=self._execute_goal,
+            goal_callback=self._on_goal, handle_accepted_callback=self._on_goal_accepted,
+            cancel_callback=self._on_cancel, callback_group=MutuallyExclusiveCallbackGroup())
+
+    def destroy_node(self) -> None:
+        """Destroy the action server, then the node."""
+        self._action_server.destroy()
+        super().destroy_node()
 
     @property
     def config(self) -> NodeConfig:
@@ -509,11 +683,125 @@ class SeatingPlannerNode(Node):
                             response)
             return response
 
+    # ---------------------------------------------------------------------- action
+
+    def _on_goal(self, goal) -> GoalResponse:
+        """Accept every goal (its values are checked when it runs; errors go in the result)."""
+        return GoalResponse.ACCEPT
+
+    def _on_goal_accepted(self, goal_handle) -> None:
+        """Preempt the goal in progress, if any, and start the new one."""
+        try:
+            with self._goal_lock:
+                old, self._current_goal = self._current_goal, goal_handle
+                if old is not None and old.is_active:
+                    self._preempted.add(bytes(old.goal_id.uuid))
+            goal_handle.execute()
+        except Exception as exc:
+            self._unexpected('accepting a plan_verified goal', exc)
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        """Accept a cancel request: the verification stops after its current batch."""
+        return CancelResponse.ACCEPT
+
+    def _execute_goal(self, goal_handle) -> PlanVerifiedPushes.Result:
+        """Run one verified plan (one at a time); end the goal; never raise."""
+        key = bytes(goal_handle.goal_id.uuid)
+        result = PlanVerifiedPushes.Result()
+        ending = 'abort'
+        try:
+            with self._verify_lock:
+                ending = self._run_goal(goal_handle, key, result)
+        except Exception as exc:
+            self._unexpected('the plan_verified action', exc)
+            result = PlanVerifiedPushes.Result()
+            ma.error_to_msg(ma.STATUS_INTERNAL_ERROR,
+                            f'internal error: {ma.error_message(exc)}', result.plan)
+        try:
+            if goal_handle.is_active:
+                {'succeed': goal_handle.succeed, 'cancel': goal_handle.canceled,
+                 'abort': goal_handle.abort}[ending]()
+        except Exception as exc:  # the context went away (shutdown): nobody is listening
+            self._unexpected('ending a plan_verified goal', exc)
+        with self._goal_lock:
+            self._preempted.discard(key)
+            if self._current_goal is goal_handle:
+                self._current_goal = None
+        return result
+
+    def _run_goal(self, goal_handle, key: bytes, result) -> str:
+        """Plan and verify a goal into ``result``; return how the goal ends."""
+        start = time.perf_counter()
+        goal = goal_handle.request
+
+        def should_stop() -> bool:
+            return (goal_handle.is_cancel_requested or key in self._preempted
+                    or not self.context.ok())
+
+        def progress(report) -> None:
+            self._publish_progress(goal_handle, report, start)
+
+        plan = result.plan
+        try:
+            config = goal_config(self._parameter_values(), goal)
+        except InvalidInputError as exc:
+            ma.error_to_msg(ma.STATUS_INVALID_INPUT, ma.error_message(exc), plan)
+            plan.planning_time = time.perf_counter() - start
+            return 'abort'
+        plan.header.frame_id = config.fixture_frame
+        plan.header.stamp = self.get_clock().now().to_msg()
+        if goal.use_request_inputs:
+            pose_msg, fixel_msgs = goal.part_pose, goal.fixels
+        else:
+            pose, fixels = self._pose, self._fixels  # one snapshot of the newest inputs
+            problem = self._check_topic_inputs()
+            if problem is not None:
+                ma.error_to_msg(*problem, plan)
+                plan.planning_time = time.perf_counter() - start
+                return 'abort'
+            plan.header.stamp = pose.header.stamp
+            pose_msg, fixel_msgs = pose.pose, fixels.fixels
+        lib = self._plan_into(plan, pose_msg, fixel_msgs, config=config,
+                              planner=self._verify_planner, progress=progress,
+                              should_stop=should_stop)
+        if lib is None:
+            return 'abort'
+        stopped = bool(lib.verification_cancelled)
+        result.partial = stopped or bool(lib.time_budget_reached)
+        if stopped and key in self._preempted:
+            result.cancelled = True
+            plan.message += '; preempted by a newer goal'
+            return 'abort'
+        if stopped and goal_handle.is_cancel_requested:
+            result.cancelled = True
+            plan.message += '; canceled by the client'
+            return 'cancel'
+        if plan.status in (ma.STATUS_OK, ma.STATUS_NO_PUSH_REGION, ma.STATUS_NO_ROBUST_PUSH):
+            return 'succeed'
+        return 'abort'
+
+    def _publish_progress(self, goal_handle, report, start: float) -> None:
+        """Publish the library's progress report as the goal's feedback; never raise."""
+        try:
+            feedback = ma.progress_to_feedback(report, PlanVerifiedPushes.Feedback())
+            feedback.elapsed = time.perf_counter() - start
+            goal_handle.publish_feedback(feedback)
+        except Exception as exc:
+            self._unexpected('publishing plan_verified feedback', exc)
+
     # -------------------------------------------------------------------- planning
 
-    def _plan_into(self, msg, pose_msg, fixel_msgs, max_push_points: int = 0):
+    def _plan_into(self, msg, pose_msg, fixel_msgs, max_push_points: int = 0,
+                   config: Optional[NodeConfig] = None, planner: Optional[Planner] = None,
+                   progress: Optional[Callable] = None,
+                   should_stop: Optional[Callable[[], bool]] = None):
         """
         Plan one pose and fixture and fill the result fields of ``msg``; never raise.
+
+        Without ``planner`` the topics' and ``~/plan``'s planner makes a fast plan
+        with the node's configuration; with it (the action's), ``config`` (a
+        goal's) is planned with verification, reporting to ``progress`` and
+        polling ``should_stop``.
 
         Returns
         -------
@@ -524,11 +812,15 @@ class SeatingPlannerNode(Node):
         start = time.perf_counter()
         result = None
         try:
-            config = self._config
+            config = self._config if config is None else config
             pose = ma.pose_from_msg(pose_msg, 'part_pose')
             check_magnitude(pose[:2], 'part_pose.position')
             fixels = ma.fixels_from_msgs(fixel_msgs, 'fixels', config.default_fixel_friction)
-            result = self._planner.plan(config.scenario(pose, fixels, max_push_points))
+            if planner is None:
+                result = self._planner.plan(config.scenario(pose, fixels, max_push_points))
+            else:
+                result = planner.plan(config.scenario(pose, fixels, verified=True),
+                                      progress=progress, should_stop=should_stop)
             ma.plan_to_msg(result, msg)
         except SeatingPlannerError as exc:
             result = None
@@ -553,11 +845,13 @@ class SeatingPlannerNode(Node):
             self.get_logger().debug(f'during shutdown, in {where}: {ma.error_message(exc)}')
             return
         key = (where, type(exc).__name__, str(exc))
-        if key in self._reported:
+        with self._reported_lock:  # the action runs in a thread of its own
+            seen = key in self._reported
+            if not seen and len(self._reported) < MAX_REMEMBERED_ERRORS:
+                self._reported.add(key)
+        if seen:
             self.get_logger().debug(f'again in {where}: {ma.error_message(exc)}')
             return
-        if len(self._reported) < MAX_REMEMBERED_ERRORS:
-            self._reported.add(key)
         trace = ''.join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         self.get_logger().error(
             f'unexpected error in {where} (answered with STATUS_INTERNAL_ERROR; the node '
@@ -591,13 +885,14 @@ def main(args=None) -> int:
     """Run the node until SIGINT or SIGTERM; return the exit code (0, or 2 on bad parameters)."""
     rclpy.init(args=args)
     node = None
-    executor = SingleThreadedExecutor()
+    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
     code = 0
     try:
         node = SeatingPlannerNode()
         executor.add_node(node)
         node.get_logger().info(
-            f'ready: service {node.resolve_service_name("~/plan")}, '
+            f'ready: service {node.resolve_service_name("~/plan")}, action '
+            f'{node.resolve_service_name("~/plan_verified")}, '
             f'fixture_frame {node.config.fixture_frame!r}')
         spin(executor, node.context)
     except (KeyboardInterrupt, ExternalShutdownException):

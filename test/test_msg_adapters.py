@@ -92,7 +92,6 @@ def assert_same_push_point(lib, fields) -> None:
                               equal_nan=True), name
     assert np.array_equal(fields.impulse, np.asarray(lib.impulse, dtype=float))
     assert fields.certainty == lib.certainty
-    lib = SimpleNamespace(**{**ma.push.UNVERIFIED, **vars(lib)})  # TRANSITIONAL (issue11)
     assert fields.execution == lib.execution and fields.source == lib.source
     assert fields.outcome == lib.outcome and fields.rollouts == lib.rollouts
     assert np.array_equal(fields.force, np.asarray(lib.force, dtype=float), equal_nan=True)
@@ -103,10 +102,7 @@ def assert_same_push_point(lib, fields) -> None:
 
 def verified(obj, **fields):
     """Return ``obj`` (a library dataclass) with verification fields set."""
-    try:
-        return dataclasses.replace(obj, **fields)
-    except TypeError:  # TRANSITIONAL until issue11 lands: the library lacks the fields
-        return SimpleNamespace(**{**vars(obj), **fields})
+    return dataclasses.replace(obj, **fields)
 
 
 def verified_push_point(i: int, execution: str = 'hold') -> PushPoint:
@@ -434,13 +430,18 @@ def test_plan_no_robust_push_status_keeps_the_push_points(example2_result):
     assert not msg.verified
 
 
-def test_plan_verification_stopped_early_says_so_even_when_ok(example2_result):
-    result = verified(example2_result, status='ok', verified=True, verification_cancelled=True,
-                      message='verification cancelled after 2 of 10 candidates')
+@pytest.mark.parametrize('flags', [{'verified': True},
+                                   {'verified': True, 'verification_cancelled': True},
+                                   {'verified': False, 'verification_cancelled': True}])
+def test_plan_verified_or_stopped_early_says_so_even_when_ok(example2_result, flags):
+    text = 'verified 3 of 10 candidates; verification cancelled: partial result'
+    result = verified(example2_result, status='ok', message=text, **flags)
     msg = ma.plan_to_msg(result, PlanSeating.Response())
-    assert msg.status == ma.STATUS_OK and msg.verified
-    assert msg.message == 'verification cancelled after 2 of 10 candidates'
-    assert not ma.plan_to_msg(example2_result, SeatingPlan()).verified
+    assert msg.status == ma.STATUS_OK and msg.verified == flags['verified']
+    assert msg.message == text
+    plain = verified(example2_result, status='ok')
+    assert ma.plan_to_msg(plain, SeatingPlan()).message == ''
+    assert not ma.plan_to_msg(plain, SeatingPlan()).verified
 
 
 def test_plan_unknown_status_is_refused(example2_result):
@@ -522,3 +523,18 @@ def test_markers_after_an_error():
                               message='fixels: no fixels given').markers
     assert [m.action for m in markers] == [Marker.DELETEALL, Marker.ADD]
     assert markers[1].text == 'INVALID_INPUT: fixels: no fixels given'
+
+
+# --------------------------------------------------------------------------- progress
+
+def test_progress_to_feedback():
+    from seating_planner.verification import VerifyProgress
+    none_yet = ma.progress_to_feedback(VerifyProgress(candidates_checked=0, candidates_total=20,
+                                                      rollouts_done=6, rollouts_total=380,
+                                                      best=None))
+    assert (none_yet.candidates_checked, none_yet.candidates_total, none_yet.rollouts_done,
+            none_yet.rollouts_total, none_yet.has_best) == (0, 20, 6, 380, False)
+    best = verified_push_point(2)
+    msg = ma.progress_to_feedback(VerifyProgress(3, 20, 120, 380, best))
+    assert msg.has_best and (msg.candidates_checked, msg.rollouts_done) == (3, 120)
+    assert_same_push_point(best, ma.push_point_from_msg(msg.best))

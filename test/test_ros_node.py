@@ -246,6 +246,20 @@ def test_parameter_change_triggers_a_replan(harness):
     ('time_step', 1e6 + 0.001, 'Parameter time_step out of range'),
     ('push_region.resolution', 1e6 + 0.001, 'Parameter push_region.resolution out of range'),
     ('part.mass', 1e9 * (1 + 1e-12), 'Parameter part.mass out of range'),
+    # execution and verification (defaults of ~/plan_verified goals)
+    ('execution.mode', 'push', 'execution.mode: must be one of hold, strike'),
+    ('execution.seat_tolerance', 0.0, 'execution.seat_tolerance'),
+    ('execution.seat_tolerance', 0.75, 'Parameter execution.seat_tolerance out of range'),
+    ('verify.rollouts', 0, 'Parameter verify.rollouts out of range'),
+    ('verify.rollouts', 10001, 'Parameter verify.rollouts out of range'),
+    ('verify.pose_uncertainty', [0.001, 0.001], 'verify.pose_uncertainty'),
+    ('verify.pose_uncertainty', [0.001, -0.001, 0.0], 'verify.pose_uncertainty[1]'),
+    ('verify.pose_uncertainty', [0.0, 0.0, 1.5], 'verify.pose_uncertainty[2]'),
+    ('verify.pose_uncertainty', [math.nan, 0.0, 0.0], 'verify.pose_uncertainty[0]'),
+    ('verify.friction_uncertainty', 1.5, 'Parameter verify.friction_uncertainty out of range'),
+    ('verify.candidates', 0, 'Parameter verify.candidates out of range'),
+    ('verify.seed', -1, 'Parameter verify.seed out of range'),
+    ('verify.time_budget', 0.0, 'Parameter verify.time_budget out of range'),
 ])
 def test_invalid_parameter_is_refused_and_the_old_value_stays(harness, name, value, text):
     h = harness
@@ -258,6 +272,20 @@ def test_invalid_parameter_is_refused_and_the_old_value_stays(harness, name, val
     assert (list(after) == list(before)) if isinstance(before, (list, tuple)) or \
         hasattr(before, 'typecode') else after == before
     assert h.node.config is config
+
+
+def test_execution_and_verify_parameters_apply(harness):
+    h = harness
+    result = h.node.set_parameters_atomically([
+        Parameter('execution.mode', value='strike'),
+        Parameter('verify.pose_uncertainty', value=[0.01, 0.0, 0.02]),
+        Parameter('verify.rollouts', value=64), Parameter('verify.seed', value=5)])
+    assert result.successful, result.reason
+    config = h.node.config
+    assert config.execution.mode == 'strike'
+    assert config.verify.pose_uncertainty == (0.01, 0.0, 0.02)
+    assert (config.verify.rollouts, config.verify.seed) == (64, 5)
+    assert not h.call().verified     # ~/plan never verifies
 
 
 def test_atomic_boundary_change_is_accepted(harness):

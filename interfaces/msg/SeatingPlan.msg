@@ -17,7 +17,8 @@ uint8 STATUS_NO_ROBUST_PUSH=6
 uint8 STATUS_INTERNAL_ERROR=255
 uint8 status
 
-# Human-readable detail of status (empty when OK, unless the time budget was reached).
+# Human-readable detail of status (empty when OK, unless the time budget was reached
+# or the plan was verified: then it sums up the verification).
 string message
 
 # True when the planning time budget (parameter push_region.time_budget) ran out:

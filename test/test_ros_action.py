@@ -1,0 +1,400 @@
+"""
+The ``~/plan_verified`` action in-process: the node on a MultiThreadedExecutor, an ActionClient.
+
+The node spins in a thread of its own with the executor ``main`` uses; the
+test's client node spins in the test thread.  Verification is the real
+library's (MuJoCo rollouts) on the shipped rectangle fixture.  Nothing waits
+on time: a :class:`Gate` holds the node's verification after a progress
+report until the test has done what it must do while the goal runs (call
+``~/plan``, cancel, send a second goal), and every wait is a bounded spin on
+a condition (``rh.DEADLINE`` only stops a hang).
+"""
+
+from contextlib import ExitStack
+import dataclasses
+import math
+import signal
+import threading
+
+from action_msgs.msg import GoalStatus
+import msg_adapters as ma
+import numpy as np
+import pytest
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import MultiThreadedExecutor
+import ros_helpers as rh
+from seating_planner.errors import InvalidInputError
+from seating_planner.planner import Planner
+from seating_planner.ros_node import (
+    DEFAULTS, EXECUTOR_THREADS, goal_config, NodeConfig, SeatingPlannerNode, spin)
+from seating_planner.scenario import (
+    ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
+from seating_planner_interfaces.action import PlanVerifiedPushes
+from seating_planner_interfaces.srv import PlanSeating
+
+DOMAIN = rh.isolate_domain(offset=53)
+ACTION = '/seating_planner/plan_verified'
+SCENARIO = load_scenario(rh.ROOT / 'config' / 'scenarios' / 'rectangle_fixels.yaml')
+
+#: A small verification (a few seconds at most): 8 rollouts for each of 3 candidates.
+SMALL = {'rollouts': 8, 'candidates': 3}
+#: A verification far too large to finish in a test (stopped by cancel, preemption, budget).
+HUGE = {'rollouts': 400, 'candidates': 10, 'time_budget': 3600.0}
+
+
+def make_goal(**fields) -> PlanVerifiedPushes.Goal:
+    """Return a goal on the rectangle fixture's pose and fixels (request inputs)."""
+    goal = PlanVerifiedPushes.Goal(use_request_inputs=True,
+                                   fixels=[ma.fixel_to_msg(f) for f in SCENARIO.fixels],
+                                   **fields)
+    ma.pose_to_msg(tuple(SCENARIO.problem.part.pose), goal.part_pose)
+    return goal
+
+
+class Gate:
+    """Hold the node's verification after its ``after``-th progress report until released."""
+
+    def __init__(self, node, after: int = 1):
+        self.reached, self.released = threading.Event(), threading.Event()
+        self.count = 0
+        original = node._publish_progress
+
+        def hooked(goal_handle, report, start):
+            original(goal_handle, report, start)
+            self.count += 1
+            if self.count == after:
+                self.reached.set()
+                self.released.wait(rh.DEADLINE)
+        node._publish_progress = hooked
+
+    def release(self):
+        self.released.set()
+
+
+class Harness:
+    """The node spun by a MultiThreadedExecutor thread; a client node spun by the test."""
+
+    def __init__(self, executor, node, client):
+        self.executor, self.node, self.client = executor, node, client
+        self.action = ActionClient(client, PlanVerifiedPushes, ACTION)
+        self.plan_client = client.create_client(PlanSeating, '/seating_planner/plan')
+        self.feedback = {}
+        rh.spin_until(executor, self.action.server_is_ready, what='the action server')
+        rh.wait_for_service(executor, self.plan_client)
+
+    def spin_until(self, condition, what='condition'):
+        rh.spin_until(self.executor, condition, what=what)
+
+    def send(self, goal):
+        """Send a goal, spin until it is accepted; return its client goal handle."""
+        received = []
+        future = self.action.send_goal_async(
+            goal, feedback_callback=lambda msg: received.append(msg.feedback))
+        self.spin_until(future.done, 'the goal to be accepted')
+        handle = future.result()
+        assert handle.accepted
+        self.feedback[bytes(handle.goal_id.uuid)] = received
+        return handle
+
+    def feedback_of(self, handle):
+        return self.feedback[bytes(handle.goal_id.uuid)]
+
+    def result(self, handle):
+        """Spin until the goal's result arrives; return ``(status, result)``."""
+        future = handle.get_result_async()
+        self.spin_until(future.done, 'the goal result')
+        return future.result().status, future.result().result
+
+    def run(self, goal):
+        handle = self.send(goal)
+        return (*self.result(handle), self.feedback_of(handle))
+
+
+def _stop(ctx, executor, thread):
+    rclpy.try_shutdown(context=ctx)
+    thread.join(timeout=rh.DEADLINE)
+    assert not thread.is_alive(), 'the node executor did not stop'
+    executor.shutdown()
+
+
+@pytest.fixture
+def make_harness():
+    """Return a factory of harnesses (node parameter overrides as keywords, dots as ``__``)."""
+    with ExitStack() as stack:
+        def make(**parameters):
+            ctx = stack.enter_context(rh.ros_context(DOMAIN))
+            node = SeatingPlannerNode(context=ctx, start_parameter_services=False,
+                                      parameter_overrides=rh.node_overrides(**parameters))
+            stack.callback(node.destroy_node)
+            executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS, context=ctx)
+            executor.add_node(node)
+            thread = threading.Thread(target=spin, args=(executor, ctx), daemon=True)
+            thread.start()
+            stack.callback(_stop, ctx, executor, thread)
+            client = rclpy.create_node('action_test_client', context=ctx,
+                                       start_parameter_services=False)
+            client_executor = stack.enter_context(rh.executor_with(ctx, client))
+            return Harness(client_executor, node, client)
+        yield make
+
+
+@pytest.fixture
+def harness(make_harness):
+    return make_harness()
+
+
+def library_verified_plan(**goal):
+    """Return the library's verified plan of the rectangle fixture (node defaults + ``goal``)."""
+    v = {name.split('.', 1)[1]: DEFAULTS[name] for name in DEFAULTS if name.startswith('verify.')}
+    v.update({k: goal[k] for k in ('rollouts', 'candidates') if k in goal})
+    region = dataclasses.replace(SCENARIO.push_region, time_budget=v.pop('time_budget'))
+    scenario = dataclasses.replace(
+        SCENARIO, push_region=region,
+        execution=ExecutionConfig(DEFAULTS['execution.mode'],
+                                  DEFAULTS['execution.seat_tolerance']),
+        verify=VerifyConfig(rollouts=v['rollouts'], pose_uncertainty=tuple(v['pose_uncertainty']),
+                            friction_uncertainty=v['friction_uncertainty'],
+                            candidates=v['candidates'], seed=v['seed']))
+    return Planner().plan(scenario)
+
+
+def assert_monotone(feedback):
+    done = [f.rollouts_done for f in feedback]
+    assert done == sorted(done), done
+    assert all(f.rollouts_done <= f.rollouts_total for f in feedback)
+    assert len({f.rollouts_total for f in feedback}) == 1
+    elapsed = [f.elapsed for f in feedback]
+    assert elapsed == sorted(elapsed) and elapsed[0] > 0.0
+
+
+# ------------------------------------------------------------------------------ goals
+
+def test_the_node_parameters_are_the_rectangle_scenario():
+    """The node's defaults plan the same part as rectangle_fixels.yaml (the reference below)."""
+    config = NodeConfig.from_values(DEFAULTS)
+    part = SCENARIO.problem.part
+    assert np.array_equal(config.boundary.points, part.boundary.points)
+    assert (config.mass, config.inertia, config.time_step) == \
+        (part.mass, part.inertia, SCENARIO.problem.time_step)
+    assert config.pusher == SCENARIO.pusher
+    assert config.push_region.resolution == SCENARIO.push_region.resolution
+    assert config.push_region.max_push_points == SCENARIO.push_region.max_push_points
+
+
+def test_a_verified_plan_with_monotone_feedback_equals_the_library(harness):
+    status, result, feedback = harness.run(make_goal(**SMALL))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
+    plan = result.plan
+    assert plan.verified and not result.partial and not result.cancelled
+    assert plan.header.frame_id == 'fixture'
+    assert len(feedback) >= 2
+    assert_monotone(feedback)
+    assert feedback[-1].rollouts_done == feedback[-1].rollouts_total
+    assert feedback[-1].has_best
+    lib = library_verified_plan(**SMALL)
+    assert plan.status == ma.RESULT_STATUS[lib.status]
+    assert plan.message == lib.message
+    got = ma.plan_from_msg(plan).push_points
+    assert len(got) == len(lib.push_points) > 0
+    for mine, theirs in zip(got, lib.push_points):
+        assert np.allclose(mine.position, theirs.position, rtol=0, atol=1e-12)
+        assert np.allclose(mine.force, theirs.force, rtol=1e-12, atol=1e-12, equal_nan=True)
+        assert (mine.execution, mine.rollouts, mine.outcome, mine.source) == \
+            (theirs.execution, theirs.rollouts, theirs.outcome, theirs.source)
+        for name in ('success_rate', 'success_lower', 'hold_time'):
+            a, b = getattr(mine, name), getattr(theirs, name)
+            assert a == b or (math.isnan(a) and math.isnan(b)), name
+    assert got[0].rollouts == SMALL['rollouts']
+    assert feedback[-1].best.success_lower == max(p.success_lower for p in got)
+
+
+def test_cancel_stops_within_one_batch_with_a_partial_result(harness):
+    gate = Gate(harness.node)
+    handle = harness.send(make_goal(**HUGE))
+    harness.spin_until(gate.reached.is_set, 'the first progress report')
+    cancel = handle.cancel_goal_async()
+    harness.spin_until(cancel.done, 'the cancel response')
+    assert len(cancel.result().goals_canceling) == 1
+    gate.release()
+    status, result = harness.result(handle)
+    assert status == GoalStatus.STATUS_CANCELED
+    assert result.cancelled and result.partial
+    assert result.plan.verified and 'canceled by the client' in result.plan.message
+    assert gate.count <= 2       # the batch under way when released, then it stopped
+    feedback = harness.feedback_of(handle)
+    assert_monotone(feedback)
+    assert feedback[-1].rollouts_done < feedback[-1].rollouts_total
+
+
+def test_a_new_goal_preempts_the_running_one(harness):
+    gate = Gate(harness.node)
+    first = harness.send(make_goal(**HUGE))
+    harness.spin_until(gate.reached.is_set, 'the first goal to run')
+    second = harness.send(make_goal(**SMALL))
+    gate.release()
+    status, result = harness.result(first)
+    assert status == GoalStatus.STATUS_ABORTED
+    assert result.cancelled and result.partial
+    assert 'preempted by a newer goal' in result.plan.message
+    status, result = harness.result(second)
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
+    assert result.plan.verified and not result.partial and not result.cancelled
+    assert_monotone(harness.feedback_of(second))
+
+
+def test_plan_service_answers_while_a_goal_runs(harness):
+    gate = Gate(harness.node)
+    handle = harness.send(make_goal(**SMALL))
+    result_future = handle.get_result_async()
+    harness.spin_until(gate.reached.is_set, 'the goal to run')
+    request = PlanSeating.Request(use_request_inputs=True,
+                                  fixels=[ma.fixel_to_msg(f) for f in SCENARIO.fixels])
+    ma.pose_to_msg(tuple(SCENARIO.problem.part.pose), request.part_pose)
+    response = rh.call(harness.executor, harness.plan_client, request)
+    status, lib, message = rh.library_outcome(request.part_pose, request.fixels)
+    assert response.status == status and response.message == message
+    assert not response.verified
+    assert len(response.push_points) == len(lib.push_points)
+    assert not result_future.done() and not gate.released.is_set()  # the goal was held
+    gate.release()
+    harness.spin_until(result_future.done, 'the goal result')
+    assert result_future.result().status == GoalStatus.STATUS_SUCCEEDED
+
+
+def test_the_time_budget_stops_the_verification(harness):
+    status, result, feedback = harness.run(make_goal(**{**HUGE, 'time_budget': 0.5}))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
+    assert result.partial and not result.cancelled
+    assert result.plan.time_budget_reached
+    assert 'time budget of 0.5 s reached' in result.plan.message
+
+
+@pytest.mark.parametrize('fields, text', [
+    ({'rollouts': MAX_ROLLOUTS + 1}, 'rollouts: out of range'),
+    ({'execution_mode': 'push'}, 'execution_mode: must be one of hold, strike'),
+    ({'pose_uncertainty': [0.1]}, 'pose_uncertainty: expected 3 values'),
+    ({'pose_uncertainty': [0.0, 0.0, 2.0]}, 'pose_uncertainty[2]'),
+    ({'friction_uncertainty': [0.1, 0.2]}, 'friction_uncertainty: expected 1 value'),
+    ({'friction_uncertainty': [1.5]}, 'friction_uncertainty: out of range'),
+    ({'seat_tolerance': 0.9}, 'seat_tolerance: out of range'),
+    ({'time_budget': -1.0}, 'time_budget: out of range'),
+])
+def test_invalid_goal_is_aborted_naming_the_field(harness, fields, text):
+    status, result, feedback = harness.run(make_goal(**fields))
+    assert status == GoalStatus.STATUS_ABORTED
+    assert result.plan.status == ma.STATUS_INVALID_INPUT
+    assert text in result.plan.message
+    assert not feedback and not result.plan.verified
+
+
+def test_invalid_request_inputs_and_missing_topics_abort(harness):
+    goal = make_goal(**SMALL)
+    goal.part_pose.position.x = math.nan
+    status, result, _ = harness.run(goal)
+    assert status == GoalStatus.STATUS_ABORTED
+    assert result.plan.status == ma.STATUS_INVALID_INPUT
+    assert 'part_pose.position' in result.plan.message
+    status, result, _ = harness.run(PlanVerifiedPushes.Goal(use_request_inputs=False))
+    assert status == GoalStatus.STATUS_ABORTED
+    assert result.plan.status == ma.STATUS_NO_INPUT
+
+
+def test_internal_error_is_answered_and_logged_once(harness, monkeypatch):
+    errors = []
+    logger = harness.node.get_logger()
+
+    class Recording:
+        def error(self, message, **kwargs):
+            errors.append(message)
+
+        def __getattr__(self, name):
+            return getattr(logger, name)
+    monkeypatch.setattr(harness.node, 'get_logger', lambda: Recording())
+
+    def fail(scenario, progress=None, should_stop=None):
+        raise RuntimeError('verifier bug')
+    real = harness.node._verify_planner.plan
+    monkeypatch.setattr(harness.node._verify_planner, 'plan', fail)
+    for _ in range(2):
+        status, result, _ = harness.run(make_goal(**SMALL))
+        assert status == GoalStatus.STATUS_ABORTED
+        assert result.plan.status == ma.STATUS_INTERNAL_ERROR
+        assert 'verifier bug' in result.plan.message
+    tracebacks = [e for e in errors if 'Traceback' in e]
+    assert len(tracebacks) == 1 and 'verifier bug' in tracebacks[0]
+    monkeypatch.setattr(harness.node._verify_planner, 'plan', real)
+    status, result, _ = harness.run(make_goal(**SMALL))
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.plan.verified
+
+
+def test_topic_replanning_and_plan_never_verify(harness, monkeypatch):
+    seen = []
+    real = harness.node._planner.plan
+
+    def recording(scenario):
+        seen.append(scenario.verify.rollouts)
+        return real(scenario)
+    monkeypatch.setattr(harness.node._planner, 'plan', recording)
+    request = PlanSeating.Request(use_request_inputs=True,
+                                  fixels=[ma.fixel_to_msg(f) for f in SCENARIO.fixels])
+    ma.pose_to_msg(tuple(SCENARIO.problem.part.pose), request.part_pose)
+    response = rh.call(harness.executor, harness.plan_client, request)
+    assert not response.verified and seen == [0]
+    assert harness.node.config.verify.rollouts == DEFAULTS['verify.rollouts'] > 0
+
+
+# -------------------------------------------------------------------- goal_config (pure)
+
+def test_goal_zero_and_empty_fields_keep_the_parameters():
+    config = goal_config(DEFAULTS, PlanVerifiedPushes.Goal())
+    assert config == NodeConfig.from_values(DEFAULTS)
+
+
+def test_goal_fields_override_the_parameters():
+    goal = PlanVerifiedPushes.Goal(
+        max_push_points=2, time_budget=5.0, execution_mode='strike', seat_tolerance=0.01,
+        rollouts=7, pose_uncertainty=[0.0, 0.0, 0.0], friction_uncertainty=[0.0],
+        candidates=4, seed=9)
+    config = goal_config(DEFAULTS, goal)
+    assert config.push_region.max_push_points == 2 and config.verify_time_budget == 5.0
+    assert config.execution == ExecutionConfig('strike', 0.01)
+    assert config.verify == VerifyConfig(rollouts=7, pose_uncertainty=(0.0, 0.0, 0.0),
+                                         friction_uncertainty=0.0, candidates=4, seed=9)
+    assert DEFAULTS['verify.friction_uncertainty'] > 0.0   # the explicit zero overrode it
+
+
+def test_goal_errors_name_the_goal_field():
+    with pytest.raises(InvalidInputError) as info:
+        goal_config(DEFAULTS, PlanVerifiedPushes.Goal(candidates=100000))
+    assert info.value.field == 'candidates'
+    with pytest.raises(InvalidInputError) as info:
+        goal_config(DEFAULTS, PlanVerifiedPushes.Goal(pose_uncertainty=[0.0, -1.0, 0.0]))
+    assert info.value.field == 'pose_uncertainty[1]'
+
+
+# -------------------------------------------------------------------------- process
+
+def test_sigterm_during_a_goal_exits_0(tmp_path):
+    """The node process stops cleanly (code 0) on SIGTERM while it verifies a goal."""
+    process = rh.start_node(rh.PARAMS_FILE, DOMAIN, log_dir=tmp_path)
+    try:
+        with rh.ros_context(DOMAIN) as ctx:
+            client = rclpy.create_node('action_process_client', context=ctx,
+                                       start_parameter_services=False)
+            action = ActionClient(client, PlanVerifiedPushes, ACTION)
+            with rh.executor_with(ctx, client) as executor:
+                rh.spin_until(executor, action.server_is_ready, what='the action server')
+                feedback = []
+                future = action.send_goal_async(
+                    make_goal(**HUGE), feedback_callback=lambda m: feedback.append(m.feedback))
+                rh.spin_until(executor, future.done, what='the goal to be accepted')
+                assert future.result().accepted
+                rh.spin_until(executor, lambda: feedback, what='feedback')
+                assert process.poll() is None
+                process.send_signal(signal.SIGTERM)
+                assert process.wait(timeout=rh.DEADLINE) == 0
+        stderr = (tmp_path / 'node.err').read_text(errors='replace')
+        assert 'Traceback' not in stderr, stderr
+    finally:
+        rh.kill(process)
