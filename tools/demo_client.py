@@ -10,13 +10,17 @@ node's topic-driven ``plan_result`` for the published pose, and writes a
 picture when :func:`seating_planner.plotting.plot_plan` is available (the
 picture is drawn from the library's plan of the same input).  A fixel without
 a friction (or with ``.nan``) gets ``default_fixel_friction`` from the params
-file.
+file.  Then it asks the action ``/seating_planner/plan_verified`` for a verified
+plan of the shipped rectangle fixture (config/scenarios/rectangle_fixels.yaml:
+its pose and fixels in the goal; its part must be the node's), prints one
+feedback line per progress report and the verified pushes (``--no-verified``
+skips this).
 
 Exit code 0 when the service answers STATUS_OK, and also for
 STATUS_NO_PUSH_REGION (a complete plan: the seating sets are there, the
 library found no boundary point that seats the part with one push, which is
-the case for the Example 2 rectangle pushed by a frictionless finger); 1 for
-any other status; 3 when the node does not answer in time.
+the case for the Example 2 rectangle pushed by a frictionless finger), and the
+verified goal SUCCEEDED; 1 otherwise; 3 when the node does not answer in time.
 """
 
 import argparse
@@ -25,14 +29,18 @@ from pathlib import Path
 import sys
 import time
 
+from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 import msg_adapters as ma
 import numpy as np
 import rclpy
+from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from seating_planner.model import Fixel
 from seating_planner.ros_node import DEFAULTS, NodeConfig, read_params_file
+from seating_planner.scenario import load_scenario
+from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 import yaml
@@ -105,6 +113,82 @@ def print_plan(response) -> None:
               f'{p.tau:.3f}  [{p.min_impulse:.3f}, {high}]  {p.score:.3f}')
 
 
+GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'SUCCEEDED', GoalStatus.STATUS_ABORTED: 'ABORTED',
+               GoalStatus.STATUS_CANCELED: 'CANCELED'}
+
+
+def print_feedback(feedback) -> None:
+    """Print one progress line of a verified goal."""
+    line = (f'  [{feedback.elapsed:6.2f} s] rollouts {feedback.rollouts_done:5d}/'
+            f'{feedback.rollouts_total:<5d} candidates {feedback.candidates_checked}/'
+            f'{feedback.candidates_total}')
+    if feedback.has_best:
+        best = feedback.best
+        line += (f'; best so far: {best.source} push at ({best.position.x:.3f}, '
+                 f'{best.position.y:.3f}) seats {best.success_rate:.0%}, 95 % lower bound '
+                 f'{best.success_lower:.2f}')
+    print(line, flush=True)
+
+
+def print_verified(status: int, result) -> None:
+    """Print how a verified goal ended and its verified pushes."""
+    plan = result.plan
+    print(f'goal {GOAL_STATUS.get(status, status)}: {ma.status_name(plan.status)}'
+          + (' (partial)' if result.partial else '')
+          + (' (cancelled)' if result.cancelled else '')
+          + f'; {plan.planning_time:.2f} s')
+    if plan.message:
+        print(f'  {plan.message}')
+    if not plan.push_points:
+        return
+    print('verified pushes, best first:')
+    print('  #  source    position (x, y)     force (x, y) [N]   hold [s]  seats  lower  '
+          'outcome')
+    for rank, p in enumerate(ma.plan_from_msg(plan).push_points, 1):
+        print(f'{rank:3d}  {p.source:8s}  ({p.position[0]:7.3f}, {p.position[1]:7.3f})  '
+              f'({p.force[0]:7.3f}, {p.force[1]:7.3f})  {p.hold_time:8.3f}  '
+              f'{p.success_rate:5.0%}  {p.success_lower:5.2f}  {p.outcome}')
+
+
+def verified_goal(values: dict, path: Path) -> PlanVerifiedPushes.Goal:
+    """
+    Return the goal for the fixture scenario at ``path`` (its pose and fixels).
+
+    Raises
+    ------
+    ValueError
+        The scenario's part is not the part of the node's parameters.
+
+    """
+    scenario = load_scenario(path)
+    part, config = scenario.problem.part, NodeConfig.from_values(values)
+    if (part.mass, part.inertia, part.boundary.kind) != \
+            (config.mass, config.inertia, config.boundary.kind) or \
+            not np.array_equal(part.boundary.points, config.boundary.points):
+        raise ValueError(f'the part of {path} is not the part of the node parameters')
+    goal = PlanVerifiedPushes.Goal(use_request_inputs=True,
+                                   fixels=[ma.fixel_to_msg(f) for f in scenario.fixels])
+    ma.pose_to_msg(tuple(part.pose), goal.part_pose)
+    return goal
+
+
+def run_verified(node, executor, goal, timeout: float):
+    """Send a verified goal, print its feedback; return ``(goal status, result)`` or None."""
+    client = ActionClient(node, PlanVerifiedPushes, '/seating_planner/plan_verified')
+    if not spin_until(executor, client.server_is_ready, timeout):
+        print('the action /seating_planner/plan_verified is not served', file=sys.stderr)
+        return None
+    future = client.send_goal_async(goal, feedback_callback=lambda m: print_feedback(m.feedback))
+    if not spin_until(executor, future.done, timeout) or not future.result().accepted:
+        print('the verified goal was not accepted', file=sys.stderr)
+        return None
+    result = future.result().get_result_async()
+    # the goal's own time budget (verify.time_budget) bounds it; this only stops a hang
+    if not spin_until(executor, result.done, timeout + 3600.0):
+        return None
+    return result.result().status, result.result().result
+
+
 def write_picture(path: Path, values: dict, fixels, pose) -> None:
     """Draw the library's plan of the same input, when the plotting module is there."""
     try:
@@ -131,6 +215,12 @@ def main(argv=None) -> int:
     parser.add_argument('--plot', type=Path, default=ROOT / 'build' / 'demo_example2.png')
     parser.add_argument('--timeout', type=float, default=30.0,
                         help='seconds to wait for the node [s]')
+    parser.add_argument('--verified-scenario', type=Path,
+                        default=ROOT / 'config' / 'scenarios' / 'rectangle_fixels.yaml',
+                        help='fixture scenario of the verified plan (its part must be the '
+                             "node's)")
+    parser.add_argument('--no-verified', action='store_true',
+                        help='skip the verified plan (action ~/plan_verified)')
     args, ros_args = parser.parse_known_args(argv)
     values = load_parameters(args.params)
     frame_id, fixels, pose = load_fixture(args.fixture, values['default_fixel_friction'])
@@ -184,7 +274,18 @@ def main(argv=None) -> int:
         if response.status == PlanSeating.Response.STATUS_NO_PUSH_REGION:
             print('note: no single push seats the part at this pose (STATUS_NO_PUSH_REGION); '
                   'the seating sets above are still valid')
-        return 0 if response.status == PlanSeating.Response.STATUS_OK else 1
+        code = 0 if response.status in (PlanSeating.Response.STATUS_OK,
+                                        PlanSeating.Response.STATUS_NO_PUSH_REGION) else 1
+        if args.no_verified:
+            return code
+        print(f'\nverified plan of {args.verified_scenario.name} '
+              f'(action /seating_planner/plan_verified):')
+        goal = verified_goal(values, args.verified_scenario)
+        outcome = run_verified(node, executor, goal, args.timeout)
+        if outcome is None:
+            return 3
+        print_verified(*outcome)
+        return code if outcome[0] == GoalStatus.STATUS_SUCCEEDED else 1
     finally:
         executor.shutdown()
         node.destroy_node()
