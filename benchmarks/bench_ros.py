@@ -304,8 +304,9 @@ def main(argv=None) -> int:
     print(f'  date     {datetime.datetime.now().astimezone().isoformat(timespec="seconds")}')
     print(f'  machine  {platform.platform()}, {platform.processor() or platform.machine()}, '
           f'{os.cpu_count()} CPUs, Python {platform.python_version()}')
-    print(f'  rmw      {rclpy.get_rmw_implementation_identifier()}, SingleThreadedExecutor, '
-          f'cross-process, domain {domain} (localhost)')
+    print(f'  rmw      {rclpy.get_rmw_implementation_identifier()}, client on a '
+          f'SingleThreadedExecutor, node on a MultiThreadedExecutor, cross-process, '
+          f'domain {domain} (localhost)')
     for label, series in (('canned answer (no planning: the transport floor)', canned),
                           ('walking pose (1e-5 per call)', services),
                           ('jumping pose (no warm start)', jumping)):
