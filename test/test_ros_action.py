@@ -110,6 +110,14 @@ class Harness:
         handle = self.send(goal)
         return (*self.result(handle), self.feedback_of(handle))
 
+    def wait_last_feedback(self, handle):
+        """Spin until the feedback of a completed verification is in (it may trail the result)."""
+        feedback = self.feedback_of(handle)
+        self.spin_until(lambda: feedback and
+                        feedback[-1].rollouts_done == feedback[-1].rollouts_total,
+                        'the last feedback')
+        return feedback
+
 
 def _stop(ctx, executor, thread):
     rclpy.try_shutdown(context=ctx)
@@ -183,14 +191,15 @@ def test_the_node_parameters_are_the_rectangle_scenario():
 
 
 def test_a_verified_plan_with_monotone_feedback_equals_the_library(harness):
-    status, result, feedback = harness.run(make_goal(**SMALL))
+    handle = harness.send(make_goal(**SMALL))
+    status, result = harness.result(handle)
+    feedback = harness.wait_last_feedback(handle)
     assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
     plan = result.plan
     assert plan.verified and not result.partial and not result.cancelled
     assert plan.header.frame_id == 'fixture'
     assert len(feedback) >= 2
     assert_monotone(feedback)
-    assert feedback[-1].rollouts_done == feedback[-1].rollouts_total
     assert feedback[-1].has_best
     lib = library_verified_plan(**SMALL)
     assert plan.status == ma.RESULT_STATUS[lib.status]
@@ -223,6 +232,7 @@ def test_cancel_stops_within_one_batch_with_a_partial_result(harness):
     assert result.plan.verified and 'canceled by the client' in result.plan.message
     assert gate.count <= 2       # the batch under way when released, then it stopped
     feedback = harness.feedback_of(handle)
+    harness.spin_until(lambda: feedback, 'the feedback published before the cancel')
     assert_monotone(feedback)
     assert feedback[-1].rollouts_done < feedback[-1].rollouts_total
 
@@ -240,7 +250,7 @@ def test_a_new_goal_preempts_the_running_one(harness):
     status, result = harness.result(second)
     assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
     assert result.plan.verified and not result.partial and not result.cancelled
-    assert_monotone(harness.feedback_of(second))
+    assert_monotone(harness.wait_last_feedback(second))
 
 
 def test_plan_service_answers_while_a_goal_runs(harness):
