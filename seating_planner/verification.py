@@ -42,9 +42,19 @@ LEAVE_RTOL = 0.5
 LEAVE_ANGLE = 0.5
 #: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
 #: get the full number).
-SCREEN_ROLLOUTS = 6
+SCREEN_ROLLOUTS = 8
 #: At most this many candidates are screened (in the order given).
 MAX_SCREENED = 48
+#: Refinement: rounds of local search after screening, and how many of the best
+#: screened pushes get neighbours in each round.
+REFINE_ROUNDS = 3
+REFINE_TOP = 3
+#: Confirmation: this many of the best fully verified pushes get N more rollouts on
+#: fresh draws (2 N in all), so that the top push is chosen, and its rate claimed,
+#: on more than the N rollouts it may have been lucky on.
+CONFIRM_TOP = 4
+#: Directions within this [rad] count as the same in the neighbourhood tie-break.
+POOL_ANGLE = 0.05
 #: Redraws allowed per perturbed start before giving up.
 MAX_REDRAWS = 1000
 #: A push counts as robust when its success_lower reaches this.
@@ -65,7 +75,7 @@ class VerifyProgress:
     candidates_total : int
         Candidates in the verification (screened ones included).
     rollouts_done, rollouts_total : int
-        Rollouts finished, and planned for both stages.
+        Rollouts finished, and planned for all stages (an upper bound).
     best : PushPoint or None
         Best push so far by ``success_lower`` (None before the first finishes).
 
@@ -184,8 +194,13 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
     r"""
     Draw n perturbed starts: pose :math:`q_0 + U(\pm u)`, friction :math:`\mu_i (1 + U(\pm f))`.
 
-    A pose that puts a fixel inside the part is redrawn (up to
-    :data:`MAX_REDRAWS` times per start).  Deterministic for a seed.
+    The uniform draws are a scrambled Sobol sequence in the ``3 + k``
+    dimensions (randomised quasi-Monte Carlo: each draw is uniform, and a
+    seat rate estimated from them varies less between seeds than from
+    independent draws, so that choosing the best of many pushes on the same
+    draws overfits them less).  A pose that puts a fixel inside the part is
+    skipped for the next point of the sequence (at most :data:`MAX_REDRAWS`
+    points per start).  Deterministic for a seed.
 
     Raises
     ------
@@ -193,24 +208,30 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
         No admissible pose found (``verify.pose_uncertainty``).
 
     """
-    rng = np.random.default_rng(seed)
+    from scipy.stats import qmc
     u = np.asarray(pose_uncertainty, dtype=float)
     base = np.asarray(part.pose, dtype=float)
     positions = np.array([f.position for f in fixels], dtype=float)
     mu = np.array([f.friction for f in fixels], dtype=float)
-    poses = np.empty((n, 3))
-    for j in range(n):
-        for _ in range(MAX_REDRAWS):
-            pose = base + rng.uniform(-1.0, 1.0, 3) * u
-            inside = to_part(pose, positions)
-            if not any(part.boundary.contains(p) for p in inside):
-                break
-        else:
+    sampler = qmc.Sobol(d=3 + len(fixels), scramble=True, seed=np.random.default_rng(seed))
+    block = 1 << max(1, int(math.ceil(math.log2(max(n, 2)))))
+    accepted: List[np.ndarray] = []
+    tried = 0
+    while len(accepted) < n:
+        if tried >= MAX_REDRAWS * max(n, 1):
             raise InvalidInputError(
                 f'no start pose within the uncertainty keeps every fixel outside the part '
-                f'after {MAX_REDRAWS} draws', field='verify.pose_uncertainty')
-        poses[j] = pose
-    scale = 1.0 + rng.uniform(-1.0, 1.0, (n, len(fixels))) * float(friction_uncertainty)
+                f'after {tried} draws', field='verify.pose_uncertainty')
+        for x in 2.0 * sampler.random(block) - 1.0:
+            pose = base + x[:3] * u
+            if not any(part.boundary.contains(p) for p in to_part(pose, positions)):
+                accepted.append(x)
+                if len(accepted) == n:
+                    break
+        tried += block
+    draws = np.array(accepted).reshape(n, 3 + len(fixels))
+    poses = base + draws[:, :3] * u
+    scale = 1.0 + draws[:, 3:] * float(friction_uncertainty)
     return Perturbations(poses=poses, friction=np.maximum(mu * scale, 0.0))
 
 
@@ -438,6 +459,8 @@ class VerificationRun:
     """What :func:`verify_pushes` returns: the verified pushes and how the run ended."""
 
     stats: List[PushStats]
+    specs: List[PushSpec] = field(default_factory=list)
+    pooled: List[float] = field(default_factory=list)
     cancelled: bool = False
     budget_reached: bool = False
     rollouts_done: int = 0
@@ -449,15 +472,26 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                   keep: int, seed: int = 0,
                   progress: Optional[Callable[[int, int, int, int, List[PushStats]], None]] = None,
                   should_stop: Optional[Callable[[], bool]] = None,
-                  deadline: Optional[float] = None) -> VerificationRun:
+                  deadline: Optional[float] = None,
+                  neighbours: Optional[Callable[[int, int], Sequence[PushSpec]]] = None,
+                  pool_radius: float = 0.0) -> VerificationRun:
     """
     Roll out every push ``rollouts`` times under uncertainty (screening first).
 
     With more than ``keep`` pushes, each is first screened with
     :data:`SCREEN_ROLLOUTS` rollouts (at most :data:`MAX_SCREENED` pushes, in
-    the order given); the ``keep`` best by Wilson lower bound (then by order)
-    get the remaining rollouts.  Rollout j of every push starts from the same
-    perturbed draw j.
+    the order given).  Then, for :data:`REFINE_ROUNDS` rounds, the
+    :data:`REFINE_TOP` best screened pushes get their ``neighbours`` screened
+    too (a local search: seat rates change within millimetres along a
+    boundary).  Then the ``keep`` best by Wilson lower bound get the
+    remaining rollouts, and the :data:`CONFIRM_TOP` best of those N more on
+    fresh draws (against the winner's curse of picking the best of many
+    noisy rates).  Rollout j of
+    every push starts from the same perturbed draw j.  Ties of the bound are
+    broken by the pooled seat rate of the push and its neighbours (points
+    within ``pool_radius``, directions within :data:`POOL_ANGLE`): on the same
+    draws, a push in the middle of a robust stretch of boundary is preferred
+    to one at its edge.
 
     Parameters
     ----------
@@ -483,22 +517,33 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
         Polled between batches; True stops at once (``cancelled``).
     deadline : float, optional
         A ``time.perf_counter()`` value; the run stops there (``budget_reached``).
+    neighbours : callable, optional
+        ``neighbours(i, round)`` returns pushes near push i (appended to the
+        run, so indices past ``len(specs)`` are refinements).
+    pool_radius : float
+        [m] neighbourhood of the tie-break (0: none).
 
     Returns
     -------
     VerificationRun
+        ``stats`` in the order of the pushes (given, then refinements);
+        ``specs`` holds all of them.
 
     """
     specs = list(specs)[:MAX_SCREENED] if len(specs) > keep else list(specs)
     count = len(specs)
     stats = [PushStats() for _ in specs]
-    run = VerificationRun(stats=stats)
+    run = VerificationRun(stats=stats, specs=specs)
     if not count:
         return run
-    draws = draw_perturbations(part, fixels, rollouts, pose_uncertainty,
-                               friction_uncertainty, seed)
+    confirm = min(CONFIRM_TOP, keep, count) if count > 1 else 0
+    draws = draw_perturbations(part, fixels, rollouts * (2 if confirm else 1),
+                               pose_uncertainty, friction_uncertainty, seed)
     screen = min(rollouts, SCREEN_ROLLOUTS) if count > keep else rollouts
-    planned = count * screen + (min(keep, count) * (rollouts - screen) if count > keep else 0)
+    screening = count > keep
+    refine = REFINE_ROUNDS if screening and neighbours is not None else 0
+    planned = (count + refine * REFINE_TOP * 4) * screen + \
+        (min(keep, count) * (rollouts - screen) if screening else 0) + confirm * rollouts
     finished = [0]
 
     def halt() -> bool:
@@ -520,7 +565,7 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
 
             def tick(done: int) -> bool:
                 if progress is not None:
-                    progress(sum(s.n >= last for s in stats), count, finished[0] + done,
+                    progress(sum(s.n >= last for s in stats), len(stats), finished[0] + done,
                              planned, stats)
                 return not halt()
 
@@ -530,15 +575,60 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                     stats[owner].outcomes.append(outcome)
                     finished[0] += 1
             if progress is not None:
-                progress(sum(s.n >= last for s in stats), count, finished[0], planned, stats)
+                progress(sum(s.n >= last for s in stats), len(stats), finished[0], planned,
+                         stats)
+
+        def best(limit: int, least: int = 0) -> List[int]:
+            pooled = pooled_rates(specs, stats, pool_radius)
+            order = sorted((i for i in range(len(stats)) if stats[i].n >= least),
+                           key=lambda i: (-_lower(stats[i]), -pooled[i], i))
+            return order[:limit]
 
         stage(range(count), 0, screen)
-        if count > keep and rollouts > screen and not (run.cancelled or run.budget_reached):
-            order = sorted(range(count), key=lambda i: (
-                -_lower(stats[i]), -stats[i].seated, i))
-            stage(sorted(order[:keep]), screen, rollouts)
+        for round_ in range(refine):
+            if run.cancelled or run.budget_reached:
+                break
+            first = len(specs)
+            for i in best(REFINE_TOP):
+                if stats[i].seated == 0:
+                    continue
+                for spec in neighbours(i, round_):
+                    specs.append(spec)
+                    stats.append(PushStats())
+            stage(range(first, len(specs)), 0, screen)
+        if screening and rollouts > screen and not (run.cancelled or run.budget_reached):
+            stage(sorted(best(keep)), screen, rollouts)
+        if confirm and not (run.cancelled or run.budget_reached):
+            stage(sorted(best(confirm, least=rollouts)), rollouts, 2 * rollouts)
     run.rollouts_done = finished[0]
+    run.pooled = pooled_rates(specs, stats, pool_radius)
     return run
+
+
+def pooled_rates(specs: Sequence[PushSpec], stats: Sequence[PushStats],
+                 radius: float) -> List[float]:
+    r"""
+    Return each push's seat rate pooled with its neighbours' (NaN without rollouts).
+
+    Push j is a neighbour of push i when :math:`|p_j - p_i| \le` ``radius`` and
+    their directions differ by at most :data:`POOL_ANGLE`; the pooled rate is
+    :math:`\sum_j s_j / \sum_j n_j` over i and its neighbours.
+    """
+    n = len(stats)
+    if n == 0:
+        return []
+    points = np.array([s.point for s in specs[:n]])
+    dirs = np.array([s.direction for s in specs[:n]])
+    seated = np.array([s.seated for s in stats], dtype=float)
+    total = np.array([s.n for s in stats], dtype=float)
+    out = []
+    for i in range(n):
+        near = (np.linalg.norm(points - points[i], axis=1) <= radius) & \
+            (dirs @ dirs[i] >= math.cos(POOL_ANGLE))
+        near[i] = True
+        count = total[near].sum()
+        out.append(float(seated[near].sum() / count) if count else math.nan)
+    return out
 
 
 def _lower(stats: PushStats) -> float:
