@@ -780,14 +780,16 @@ class SeatingPlannerNode(Node):
             return 'succeed'
         return 'abort'
 
-    def _publish_progress(self, goal_handle, report, start: float) -> None:
-        """Publish the library's progress report as the goal's feedback; never raise."""
+    def _publish_progress(self, goal_handle, report, start: float):
+        """Publish the library's progress report as the goal's feedback (returned); never raise."""
         try:
             feedback = ma.progress_to_feedback(report, PlanVerifiedPushes.Feedback())
             feedback.elapsed = time.perf_counter() - start
             goal_handle.publish_feedback(feedback)
+            return feedback
         except Exception as exc:
             self._unexpected('publishing plan_verified feedback', exc)
+            return None
 
     # -------------------------------------------------------------------- planning
 

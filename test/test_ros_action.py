@@ -61,11 +61,12 @@ class Gate:
         original = node._publish_progress
 
         def hooked(goal_handle, report, start):
-            original(goal_handle, report, start)
+            published = original(goal_handle, report, start)
             self.count += 1
             if self.count == after:
                 self.reached.set()
                 self.released.wait(rh.DEADLINE)
+            return published
         node._publish_progress = hooked
 
     def release(self):
@@ -80,6 +81,14 @@ class Harness:
         self.action = ActionClient(client, PlanVerifiedPushes, ACTION)
         self.plan_client = client.create_client(PlanSeating, '/seating_planner/plan')
         self.feedback = {}
+        self.published = {}  # goal id -> the last feedback the node published
+        original = node._publish_progress
+
+        def recording(goal_handle, report, start):
+            published = original(goal_handle, report, start)
+            self.published[bytes(goal_handle.goal_id.uuid)] = published
+            return published
+        node._publish_progress = recording
         rh.spin_until(executor, self.action.server_is_ready, what='the action server')
         rh.wait_for_service(executor, self.plan_client)
 
@@ -111,10 +120,11 @@ class Harness:
         return (*self.result(handle), self.feedback_of(handle))
 
     def wait_last_feedback(self, handle):
-        """Spin until the feedback of a completed verification is in (it may trail the result)."""
+        """Spin until the last feedback of an ended goal is in (it may trail the result)."""
         feedback = self.feedback_of(handle)
-        self.spin_until(lambda: feedback and
-                        feedback[-1].rollouts_done == feedback[-1].rollouts_total,
+        last = self.published[bytes(handle.goal_id.uuid)]
+        # elapsed identifies a message (== on messages fails on the NaNs of a push point)
+        self.spin_until(lambda: feedback and feedback[-1].elapsed == last.elapsed,
                         'the last feedback')
         return feedback
 
@@ -214,7 +224,7 @@ def test_a_verified_plan_with_monotone_feedback_equals_the_library(harness):
         for name in ('success_rate', 'success_lower', 'hold_time'):
             a, b = getattr(mine, name), getattr(theirs, name)
             assert a == b or (math.isnan(a) and math.isnan(b)), name
-    assert got[0].rollouts == SMALL['rollouts']
+    assert SMALL['rollouts'] <= got[0].rollouts <= 2 * SMALL['rollouts']  # + confirmation
     assert feedback[-1].best.success_lower == max(p.success_lower for p in got)
 
 
@@ -231,8 +241,7 @@ def test_cancel_stops_within_one_batch_with_a_partial_result(harness):
     assert result.cancelled and result.partial
     assert result.plan.verified and 'canceled by the client' in result.plan.message
     assert gate.count <= 2       # the batch under way when released, then it stopped
-    feedback = harness.feedback_of(handle)
-    harness.spin_until(lambda: feedback, 'the feedback published before the cancel')
+    feedback = harness.wait_last_feedback(handle)
     assert_monotone(feedback)
     assert feedback[-1].rollouts_done < feedback[-1].rollouts_total
 
