@@ -90,7 +90,9 @@ def test_planner_logs_timings_through_an_injected_logger():
 def test_simulated_pushes_seat_in_the_multistep_simulator_and_come_first():
     from seating_planner.multistep import simulate_multistep
     data = yaml.safe_load((SCENARIOS / 'rectangle_fixels.yaml').read_text())
-    data['push_region'].update(require_stability=True, simulate_substeps=60, max_push_points=6)
+    # no time budget: under load the default one leaves pushes unchecked (not what is tested)
+    data['push_region'].update(require_stability=True, simulate_substeps=60, max_push_points=6,
+                               time_budget=None)
     scenario = scenario_from_dict(data)
     result = Planner().plan(scenario)
     labels = [p.simulated for p in result.push_points]

@@ -67,7 +67,8 @@ float64 success_rate
 # 95 % Wilson lower bound of success_rate over the rollouts [-]; NaN when unverified.
 float64 success_lower
 
-# Number of rollouts the push was verified with (0: unverified).
+# Number of rollouts the push was verified with (0: unverified; up to twice the goal's
+# rollouts for the best few pushes, confirmed on fresh draws).
 uint32 rollouts
 
 # Outcome of the rollouts: "" unverified, "seated", else the most frequent failure, e.g.
