@@ -17,6 +17,7 @@ import signal
 import threading
 
 from action_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
 import msg_adapters as ma
 import numpy as np
 import pytest
@@ -31,6 +32,7 @@ from seating_planner.ros_node import (
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
 from seating_planner_interfaces.action import PlanVerifiedPushes
+from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.srv import PlanSeating
 
 DOMAIN = rh.isolate_domain(offset=53)
@@ -317,6 +319,25 @@ def test_invalid_request_inputs_and_missing_topics_abort(harness):
     status, result, _ = harness.run(PlanVerifiedPushes.Goal(use_request_inputs=False))
     assert status == GoalStatus.STATUS_ABORTED
     assert result.plan.status == ma.STATUS_NO_INPUT
+
+
+def test_a_goal_on_the_topic_inputs(harness):
+    """Plan the newest part_pose and fixels (use_request_inputs false), stamped like the pose."""
+    fixels_pub = harness.client.create_publisher(FixelArray, 'fixels', rh.LATCHED_QOS)
+    pose_pub = harness.client.create_publisher(PoseStamped, 'part_pose', 10)
+    harness.spin_until(lambda: fixels_pub.get_subscription_count() > 0
+                       and pose_pub.get_subscription_count() > 0, 'the node subscriptions')
+    fixels_pub.publish(rh.fixel_array(fixels=SCENARIO.fixels))
+    pose = rh.pose_stamped(tuple(SCENARIO.problem.part.pose),
+                           harness.client.get_clock().now().to_msg())
+    pose_pub.publish(pose)
+    node = harness.node
+    harness.spin_until(lambda: node._pose is not None and node._fixels is not None
+                       and node._pose.header.stamp == pose.header.stamp, 'the inputs')
+    status, result, _ = harness.run(PlanVerifiedPushes.Goal(use_request_inputs=False, **SMALL))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.plan.message
+    assert result.plan.verified and result.plan.header.stamp == pose.header.stamp
+    assert result.plan.message == library_verified_plan(**SMALL).message
 
 
 def test_internal_error_is_answered_and_logged_once(harness, monkeypatch):
