@@ -5,13 +5,14 @@ Each candidate push is simulated from N perturbed start poses and fixel
 frictions in the planar model of :mod:`seating_planner.mujoco_model`, held
 (a constant force) or struck (an impulse, then coasting), until the part is
 at rest, has left the fixture, or the time runs out; a rollout succeeds when
-the part ends seated and at rest.  Pushes get a success rate and its 95 %
-Wilson lower bound, and are ranked by the bound.  See ``doc/verification.md``.
+the part ends seated and at rest (gaps against the modelled outline).  Pushes
+get a success rate and its 95 % Wilson lower bound, and are ranked by the
+bound.  See ``doc/verification.md``.
 :mod:`mujoco` is imported only when a verification runs.
 """
 
 from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 import math
 import time
 from typing import Callable, List, Optional, Sequence, Tuple
@@ -21,14 +22,13 @@ import numpy as np
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import cross2, to_part
 from seating_planner.model import Fixel, Part
-from seating_planner.multistep import fixel_state
 
 #: Time scale of a held push [s]: the force is ``m * size / HOLD_TIME_SCALE**2``, which
 #: moves a free part by half its size in one time scale (a held push from rest is
 #: scale-free: force k F traces the same path as F with time scaled by 1 / sqrt(k)).
 HOLD_TIME_SCALE = 0.5
 #: Simulated time limit of a rollout [s].
-MAX_TIME = 12.0
+MAX_TIME = 5.0
 #: Steps simulated between two checks of the rollouts (0.25 s at 1 ms).
 CHUNK_STEPS = 250
 #: A part is at rest when every point within the part size moves slower than this,
@@ -36,10 +36,13 @@ CHUNK_STEPS = 250
 REST_RTOL = 2e-4
 #: Steps at the end of a chunk over which the part must stay at rest.
 REST_STEPS = 50
-#: A part that moved further than this times its size, or turned by more than
-#: LEAVE_ANGLE [rad], has left the fixture.
-LEAVE_RTOL = 0.5
-LEAVE_ANGLE = 0.5
+#: A part has left the fixture when it is farther from the goal pose (the origin of the
+#: fixture frame) than LEAVE_FACTOR times its start distance plus LEAVE_RTOL times its
+#: size, or turned from the goal by more than LEAVE_FACTOR times its start angle plus
+#: LEAVE_ANGLE [rad]: a held push that seats brings the part towards the goal.
+LEAVE_FACTOR = 2.0
+LEAVE_RTOL = 0.05
+LEAVE_ANGLE = 0.05
 #: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
 #: get the full number).
 SCREEN_ROLLOUTS = 8
@@ -276,7 +279,7 @@ class RolloutEngine:
         """Compile the model and start the thread pool."""
         import mujoco
         from mujoco import rollout
-        from seating_planner.mujoco_model import build_mujoco_model
+        from seating_planner.mujoco_model import build_mujoco_model, outline_gaps
         self._mujoco = mujoco
         self.part = part
         self.fixels = tuple(fixels)
@@ -292,6 +295,10 @@ class RolloutEngine:
         self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.nstate = int(mujoco.mj_stateSize(self.model, self._spec))
         self.v_rest = REST_RTOL * self.size / HOLD_TIME_SCALE
+        positions = np.array([f.position for f in self.fixels], dtype=float)
+        normals = np.array([f.normal for f in self.fixels], dtype=float)
+        outline = self.built.outline
+        self.gaps = lambda pose: outline_gaps(outline, pose, positions, normals)
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -398,14 +405,15 @@ class RolloutEngine:
     def _classify(self, traj: np.ndarray, start: np.ndarray, t_end: float, last: bool,
                   dt: float) -> Optional[RolloutOutcome]:
         pose = traj[-1, 1:4]
-        moved = float(np.hypot(*(pose[:2] - start[:2])))
-        if moved > LEAVE_RTOL * self.size or abs(pose[2] - start[2]) > LEAVE_ANGLE:
+        far = float(np.hypot(*pose[:2])) > LEAVE_FACTOR * float(np.hypot(*start[:2])) + \
+            LEAVE_RTOL * self.size
+        if far or abs(pose[2]) > LEAVE_FACTOR * abs(start[2]) + LEAVE_ANGLE:
             return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy())
         speed = self._speed(traj)
         resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))
         if not resting and not last:
             return None
-        gaps = fixel_state(self.part.boundary, pose, self.fixels).gaps
+        gaps = self.gaps(pose)
         if not resting:
             return RolloutOutcome('moving', t_end, gaps, pose.copy())
         fast = np.nonzero(speed >= self.v_rest)[0]
@@ -668,8 +676,3 @@ def simulate_push(part: Part, fixels: Sequence[Fixel], spec: PushSpec, mode: str
     with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=1) as engine:
         outcomes, paths = engine.run([(spec, 0, start, mu)], record=True)
     return outcomes[0], paths[0]
-
-
-def with_verification(point, summary: dict):
-    """Return the PushPoint ``point`` with the fields of :func:`summarize` set."""
-    return replace(point, **summary)

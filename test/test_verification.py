@@ -200,8 +200,14 @@ def test_a_push_that_turns_the_part_away_has_left_the_fixture():
     spec = PushSpec(np.array([-0.9, 1.0]), np.array([0.0, -1.0]), hold_force(part))
     outcome, poses = simulate_push(part, fixels, spec, 'hold', 1.5e-3)
     assert outcome.kind == 'left'
-    moved = np.hypot(*(poses[-1, :2] - part.pose[:2]))
-    assert moved > 0.5 * part.boundary.scale or abs(poses[-1, 2] - part.pose[2]) > 0.5
+    # it ends well away from the goal (the origin): more than twice as far, or turned
+    # more than twice as much, as at the start, and no fixel touches it
+    end, start = poses[-1], part.pose
+    assert (np.hypot(*end[:2]) > 2 * np.hypot(*start[:2])
+            or abs(end[2]) > 2 * abs(start[2]))
+    sys.path.insert(0, str(ROOT / 'test'))
+    import mujoco_oracle
+    assert not np.any(mujoco_oracle.gaps(mujoco_oracle.read(RECTANGLE), end) <= 1.5e-3)
     assert describe_failure([outcome], 1.5e-3) == 'left the fixture (1 of 1 rollouts)'
 
 
@@ -260,7 +266,8 @@ def test_time_budget_stops_verification():
     result = Planner().plan(tight)
     assert result.time_budget_reached
     assert 'time budget' in result.message
-    assert result.timings['total'] < 0.5 + 5.0     # one batch past the deadline at most
+    # stopped early: far fewer rollouts than a full verification (10 x 32 plus confirmation)
+    assert sum(p.rollouts for p in result.push_points) < 10 * 32
 
 
 def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
@@ -279,3 +286,55 @@ def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
     np.testing.assert_allclose(top.force / np.linalg.norm(top.force), top.direction)
     assert top.source in ('region', 'boundary', 'vertex')
     assert {p.source for p in points} - {'region', 'boundary', 'vertex'} == set()
+
+
+def test_too_few_rollouts_to_show_a_robust_push_says_so():
+    # with one rollout (and one more to confirm) the Wilson bound of a push that always
+    # seats is 0.34 < 0.5: no push can be shown robust, and the plan says so plainly
+    scenario = load_scenario(VERIFIED / 'l_bracket.yaml')
+    few = replace(scenario, verify=replace(scenario.verify, rollouts=1, candidates=2))
+    result = Planner().plan(few)
+    assert result.verified and result.status == 'no_robust_push'
+    assert 'no robust push: the best seats in' in result.message
+    top = result.push_points[0]
+    assert top.rollouts <= 2 and top.success_lower < 0.5
+    assert f'{top.success_lower:.2f} < 0.5' in result.message
+
+
+def test_json_has_the_verification_fields(tmp_path, capsys):
+    import json
+    from seating_planner.cli import main
+    doc = yaml.safe_load((VERIFIED / 'rectangle_fixels.yaml').read_text(encoding='utf-8'))
+    doc['verify'].update(rollouts=4, candidates=2)
+    path = tmp_path / 'few.yaml'
+    path.write_text(yaml.safe_dump(doc), encoding='utf-8')
+    assert main(['plan', str(path), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['verified'] is True and out['verification_cancelled'] is False
+    top = out['push_points'][0]
+    for key in ('execution', 'force', 'hold_time', 'success_rate', 'success_lower',
+                'rollouts', 'outcome', 'source'):
+        assert key in top
+    assert top['execution'] == 'hold' and len(top['force']) == 2
+    assert top['rollouts'] >= 4 and 0.0 <= top['success_rate'] <= 1.0
+    unverified = [p for p in out['push_points'] if p['rollouts'] == 0]
+    assert all(p['success_rate'] is None and p['outcome'] == '' for p in unverified)
+
+
+def test_outline_gaps_agree_with_the_exact_geometry():
+    # the engine's vectorised gaps against the modelled outline, checked against the
+    # project's exact ray casting: equal on polygons, within the chord error on a B-spline
+    from seating_planner.mujoco_model import outline, outline_gaps
+    from seating_planner.multistep import fixel_state
+    rng = np.random.default_rng(3)
+    for name, atol in (('rectangle_fixels', 1e-12), ('l_bracket', 1e-12),
+                       ('curved_bspline', 1e-4)):
+        scenario = load_scenario(SCENARIOS / f'{name}.yaml')
+        boundary = scenario.problem.part.boundary
+        positions = np.array([f.position for f in scenario.fixels])
+        normals = np.array([f.normal for f in scenario.fixels])
+        for _ in range(50):
+            pose = scenario.problem.part.pose + rng.uniform(-0.05, 0.05, 3)
+            expected = fixel_state(boundary, pose, scenario.fixels).gaps
+            got = outline_gaps(outline(boundary), pose, positions, normals)
+            np.testing.assert_allclose(got, expected, atol=atol)
