@@ -59,22 +59,14 @@ cast, and magnitudes above :data:`seating_planner.scenario.MAX_MAGNITUDE`
 (friction :data:`~seating_planner.scenario.MAX_FRICTION`) are refused naming
 the field.
 
-Verified plans (``~/plan_verified``): a goal's zero, empty-string or
-empty-array field means the node's parameter (``execution.*``, ``verify.*``,
-``push_region.max_push_points``; ``time_budget`` is ``verify.time_budget``),
-any other value overrides it for that goal and is checked like the parameter.
-Feedback is published after every batch of rollouts (rollouts done and
-planned, candidates, the best push so far).  One goal runs at a time: a new
-goal preempts the running one, which stops after its current batch and ends
-ABORTED with its partial result (``cancelled`` and ``partial`` set, message
-"preempted by a newer goal"); a canceled goal stops the same way and ends
-CANCELED.  A goal that reaches its time budget ends SUCCEEDED with
-``partial`` set.  Invalid goal values, bad inputs and internal errors end the
-goal ABORTED with the status and message in its result.  The goal runs on a
-planner of its own in a thread of the node's MultiThreadedExecutor, so the
-topics and ``~/plan`` keep being served meanwhile (default callback group;
-the action's goal and cancel callbacks have a group of their own); rclpy runs
-execute callbacks outside the callback groups, so a lock serialises the goals.
+Verified plans (``~/plan_verified``, doc/ros_interface.md): a goal's zero or
+empty field means the node's parameter (``execution.*``, ``verify.*``); feedback
+follows every batch of rollouts; one goal at a time, a new one preempts the
+running one (ABORTED, partial result); cancel, preemption, shutdown and the time
+budget stop it after its current batch.  The goal plans on a planner of its own
+in a thread of the MultiThreadedExecutor, so ``~/plan`` and the topics are
+served meanwhile (rclpy runs execute callbacks outside callback groups: a lock
+serialises the goals).
 
 Errors never leave a callback: library errors become their status code with
 the library's message (``fixels:`` in front of a degenerate-fixture message
