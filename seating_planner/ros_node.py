@@ -139,11 +139,12 @@ MIN_RESOLUTION = 1e-6
 #: group), and a preempting goal waiting for the one it replaces to stop.
 EXECUTOR_THREADS = 4
 
-#: Largest ``execution.seat_tolerance`` [-] (:class:`seating_planner.scenario.ExecutionConfig`
-#: refuses larger ones; the lower bound, > 0, is the library's check too).
-MAX_SEAT_TOLERANCE = 0.5
-#: Largest ``verify.seed`` (the library's bound).
-MAX_SEED = 2 ** 63 - 1
+#: Range of ``execution.seat_tolerance`` [-]: the library's (0, 0.5]
+#: (:class:`seating_planner.scenario.ExecutionConfig`), closed at a tolerance far below any
+#: contact resolution so that the descriptor states it exactly.
+SEAT_TOLERANCE_RANGE = (1e-6, 0.5)
+#: Largest ``verify.seed``: the goal's seed is a uint32 (the library accepts up to 2**63 - 1).
+MAX_SEED = 2 ** 32 - 1
 
 
 def _range(low: float, high: float) -> Dict[str, list]:
@@ -215,8 +216,8 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      "force until the part is seated and at rest) or 'strike' (apply the impulse, let go).",
      {'additional_constraints': 'one of ' + ', '.join(repr(m) for m in EXECUTION_MODES)}),
     ('execution.seat_tolerance', 1e-3, ParameterType.PARAMETER_DOUBLE,
-     'Gaps within this fraction of the part size count as seated [-], > 0.',
-     _range(0.0, MAX_SEAT_TOLERANCE)),
+     'Gaps within this fraction of the part size count as seated [-].',
+     _range(*SEAT_TOLERANCE_RANGE)),
     ('verify.rollouts', 32, ParameterType.PARAMETER_INTEGER,
      'Rollouts (time-resolved simulations under sampled pose and friction errors) per fully '
      'verified candidate push.', _integers(1, MAX_ROLLOUTS)),

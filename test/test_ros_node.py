@@ -248,7 +248,8 @@ def test_parameter_change_triggers_a_replan(harness):
     ('part.mass', 1e9 * (1 + 1e-12), 'Parameter part.mass out of range'),
     # execution and verification (defaults of ~/plan_verified goals)
     ('execution.mode', 'push', 'execution.mode: must be one of hold, strike'),
-    ('execution.seat_tolerance', 0.0, 'execution.seat_tolerance'),
+    ('execution.seat_tolerance', 0.0, 'Parameter execution.seat_tolerance out of range'),
+    ('verify.seed', 2 ** 32, 'Parameter verify.seed out of range'),
     ('execution.seat_tolerance', 0.75, 'Parameter execution.seat_tolerance out of range'),
     ('verify.rollouts', 0, 'Parameter verify.rollouts out of range'),
     ('verify.rollouts', 10001, 'Parameter verify.rollouts out of range'),
