@@ -197,7 +197,7 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      'seating set (a push held after contact must not unseat the part).', {}),
     ('push_region.check_certainty', False, ParameterType.PARAMETER_BOOL,
      'Check every ranked push against all solutions of the one-step LCP and rank certain '
-     'pushes first (about 50 ms a push point).', {}),
+     'pushes first (slower: see doc/benchmarks.md).', {}),
     ('push_region.time_budget', 1.0, ParameterType.PARAMETER_DOUBLE,
      'Planning time budget of one plan [s]: when it runs out, the push region is refined no '
      'further (undecided pieces are reported partial) and the pushes not checked by then '
