@@ -37,4 +37,5 @@ seating_planner:
       friction_uncertainty: 0.2  # +- relative error of every fixel friction
       candidates: 10            # candidates verified with all rollouts
       seed: 0                   # equal seeds give equal verified plans
+      threads: 1                # MuJoCo rollout threads: 1 leaves a core to ~/plan
       time_budget: 60.0         # [s] per verified plan; then the result is partial

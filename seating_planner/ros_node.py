@@ -106,8 +106,8 @@ from seating_planner.model import as_scalar, Part, problem_from_fixels
 from seating_planner.planner import Planner
 from seating_planner.scenario import (
     check_fixels, check_magnitude, EXECUTION_MODES, ExecutionConfig, INERTIA_RANGE, MASS_RANGE,
-    MAX_FRICTION, MAX_ROLLOUTS, MAX_VERIFY_CANDIDATES, PusherConfig, PushRegionConfig,
-    Scenario, TIME_STEP_RANGE, VerifyConfig)
+    MAX_FRICTION, MAX_ROLLOUTS, MAX_THREADS, MAX_VERIFY_CANDIDATES, PusherConfig,
+    PushRegionConfig, Scenario, TIME_STEP_RANGE, VerifyConfig)
 from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
@@ -233,6 +233,10 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
     ('verify.seed', 0, ParameterType.PARAMETER_INTEGER,
      'Seed of the sampled errors: equal seeds give equal verified plans.',
      _integers(0, MAX_SEED)),
+    ('verify.threads', 1, ParameterType.PARAMETER_INTEGER,
+     'Threads of the MuJoCo rollouts of a verified goal; 1 leaves the other core of a '
+     'two-core machine to ~/plan and the topics (results do not depend on it).',
+     _integers(1, MAX_THREADS)),
     ('verify.time_budget', 60.0, ParameterType.PARAMETER_DOUBLE,
      'Time budget of a verified plan (planning and verification) [s]: at the deadline the '
      'goal returns what it has verified, marked partial.', _range(1e-3, 3600.0)),
@@ -367,7 +371,8 @@ class NodeConfig:
                                 pose_uncertainty=tuple(values['verify.pose_uncertainty']),
                                 friction_uncertainty=values['verify.friction_uncertainty'],
                                 candidates=values['verify.candidates'],
-                                seed=values['verify.seed']),
+                                seed=values['verify.seed'],
+                                threads=values['verify.threads']),
             verify_time_budget=values['verify.time_budget'])
 
     def scenario(self, pose, fixels, max_push_points: int = 0,

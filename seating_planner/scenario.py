@@ -32,13 +32,16 @@ PUSHER_KEYS = {'friction'}
 REGION_KEYS = {'resolution', 'max_push_points', 'require_stability', 'check_certainty',
                'simulate_substeps', 'time_budget'}
 EXECUTION_KEYS = {'mode', 'seat_tolerance'}
-VERIFY_KEYS = {'rollouts', 'pose_uncertainty', 'friction_uncertainty', 'candidates', 'seed'}
+VERIFY_KEYS = {'rollouts', 'pose_uncertainty', 'friction_uncertainty', 'candidates', 'seed',
+               'threads'}
 #: Execution models of a push (see :class:`ExecutionConfig`).
 EXECUTION_MODES = ('hold', 'strike')
 #: Most rollouts per push accepted by ``verify.rollouts``.
 MAX_ROLLOUTS = 10000
 #: Most candidates accepted by ``verify.candidates``.
 MAX_VERIFY_CANDIDATES = 1000
+#: Most threads accepted by ``verify.threads``.
+MAX_THREADS = 64
 
 #: Default planning time budget of :class:`PushRegionConfig` [s].
 DEFAULT_TIME_BUDGET = 2.0
@@ -158,6 +161,9 @@ class VerifyConfig:
         Candidates verified with all N rollouts (the others are screened with a few).
     seed : int
         Seed of the perturbation draws: rollouts are deterministic for a seed.
+    threads : int
+        Threads of the batched MuJoCo rollouts (1 to :data:`MAX_THREADS`); the
+        results do not depend on it.
 
     """
 
@@ -166,9 +172,12 @@ class VerifyConfig:
     friction_uncertainty: float = 0.0
     candidates: int = 10
     seed: int = 0
+    threads: int = 2
 
     def __post_init__(self) -> None:
         """Validate the fields."""
+        object.__setattr__(self, 'threads', as_count(self.threads, 'verify.threads', 1,
+                                                     MAX_THREADS))
         object.__setattr__(self, 'rollouts', as_count(
             self.rollouts, 'verify.rollouts', 0, MAX_ROLLOUTS))
         object.__setattr__(self, 'candidates', as_count(

@@ -482,7 +482,7 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
                   should_stop: Optional[Callable[[], bool]] = None,
                   deadline: Optional[float] = None,
                   neighbours: Optional[Callable[[int, int], Sequence[PushSpec]]] = None,
-                  pool_radius: float = 0.0) -> VerificationRun:
+                  pool_radius: float = 0.0, threads: int = 2) -> VerificationRun:
     """
     Roll out every push ``rollouts`` times under uncertainty (screening first).
 
@@ -530,6 +530,8 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
         run, so indices past ``len(specs)`` are refinements).
     pool_radius : float
         [m] neighbourhood of the tie-break (0: none).
+    threads : int
+        Threads of :mod:`mujoco.rollout` (the results do not depend on it).
 
     Returns
     -------
@@ -561,7 +563,7 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
             run.budget_reached = True
         return run.cancelled or run.budget_reached
 
-    with RolloutEngine(part, fixels, mode, seat_tolerance) as engine:
+    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=threads) as engine:
         def stage(indices: Sequence[int], first: int, last: int) -> None:
             jobs, owners = [], []
             for i in indices:

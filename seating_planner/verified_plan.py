@@ -186,7 +186,8 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
                         verify.friction_uncertainty, mode, tol, verify.candidates,
                         seed=verify.seed, progress=report, should_stop=should_stop,
                         deadline=deadline, neighbours=neighbours,
-                        pool_radius=POOL_SPACING * boundary.perimeter / 64)
+                        pool_radius=POOL_SPACING * boundary.perimeter / 64,
+                        threads=verify.threads)
     ranked = _ranked(made, run.stats, tol, run.pooled)
     return VerifiedPushes(points=tuple(ranked), cancelled=run.cancelled,
                           budget_reached=run.budget_reached,

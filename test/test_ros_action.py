@@ -400,7 +400,8 @@ def test_goal_fields_override_the_parameters():
     assert config.push_region.max_push_points == 2 and config.verify_time_budget == 5.0
     assert config.execution == ExecutionConfig('strike', 0.01)
     assert config.verify == VerifyConfig(rollouts=7, pose_uncertainty=(0.0, 0.0, 0.0),
-                                         friction_uncertainty=0.0, candidates=4, seed=9)
+                                         friction_uncertainty=0.0, candidates=4, seed=9,
+                                         threads=DEFAULTS['verify.threads'])
     assert DEFAULTS['verify.friction_uncertainty'] > 0.0   # the explicit zero overrode it
 
 

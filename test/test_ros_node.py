@@ -262,6 +262,7 @@ def test_parameter_change_triggers_a_replan(harness):
     ('verify.friction_uncertainty', 1.5, 'Parameter verify.friction_uncertainty out of range'),
     ('verify.candidates', 0, 'Parameter verify.candidates out of range'),
     ('verify.seed', -1, 'Parameter verify.seed out of range'),
+    ('verify.threads', 0, 'Parameter verify.threads out of range'),
     ('verify.time_budget', 0.0, 'Parameter verify.time_budget out of range'),
 ])
 def test_invalid_parameter_is_refused_and_the_old_value_stays(harness, name, value, text):

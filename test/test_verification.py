@@ -67,6 +67,7 @@ def test_verified_scenarios_load_with_the_issue_settings():
     ('verify', {'friction_uncertainty': float('nan')}, 'verify.friction_uncertainty'),
     ('verify', {'candidates': 0}, 'verify.candidates'),
     ('verify', {'seed': -3}, 'verify.seed'),
+    ('verify', {'threads': 0}, 'verify.threads'),
     ('verify', {'rolouts': 3}, 'verify.rolouts'),
 ])
 def test_bad_sections_name_the_field(section, values, field):
@@ -145,13 +146,15 @@ def _corner_push(part):
                     hold_force(part))
 
 
-def test_rollouts_are_deterministic_for_a_seed():
+@pytest.mark.parametrize('threads', [2, 1])
+def test_rollouts_are_deterministic_for_a_seed_whatever_the_threads(threads):
+    # the node rolls out on one thread (verify.threads), the library on two: same results
     scenario = load_scenario(RECTANGLE)
     part, fixels = scenario.problem.part, scenario.fixels
     specs = [_corner_push(part), PushSpec(np.array([0.0, 1.0]), np.array([0.0, -1.0]),
                                           hold_force(part))]
     runs = [verify_pushes(part, fixels, specs, 6, (0.004, 0.004, 0.003), 0.2, 'hold', 1.5e-3,
-                          keep=2, seed=9) for _ in range(2)]
+                          keep=2, seed=9, threads=n) for n in (2, threads)]
     for a, b in zip(runs[0].stats, runs[1].stats):
         assert [o.kind for o in a.outcomes] == [o.kind for o in b.outcomes]
         np.testing.assert_array_equal([o.pose for o in a.outcomes],
