@@ -63,9 +63,10 @@ Verified plans (``~/plan_verified``, doc/ros_interface.md): a goal's zero or
 empty field means the node's parameter (``execution.*``, ``verify.*``); feedback
 follows every batch of rollouts; one goal at a time, a new one preempts the
 running one (ABORTED, partial result); cancel, preemption, shutdown and the time
-budget stop it after its current batch.  The goal plans on a planner of its own
-in a thread of the MultiThreadedExecutor, so ``~/plan`` and the topics are
-served meanwhile (rclpy runs execute callbacks outside callback groups: a lock
+budget stop it after its current batch.  The goal plans on a planner of its own,
+on a helper node (``<name>_verify``) spun by a MultiThreadedExecutor in a thread
+of its own, so ``~/plan`` and the topics are served meanwhile by the node's own
+executor (rclpy runs execute callbacks outside callback groups: a lock
 serialises the goals).
 
 Errors never leave a callback: library errors become their status code with
@@ -95,7 +96,8 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (
+    ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor)
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -521,14 +523,36 @@ class SeatingPlannerNode(Node):
         self._current_goal = None
         #: Goals preempted by a newer one (their ids; cleared when they end).
         self._preempted = set()
+        # The action lives on a helper node with a MultiThreadedExecutor of its own, spun in a
+        # background thread: a goal runs for seconds and its cancel and preempting goals need
+        # threads meanwhile, while this node (the topics, ~/plan) stays on the caller's
+        # executor.  On one MultiThreadedExecutor the 100 Hz pose stream fell behind (214 plans
+        # for 1000 poses, p99 97 ms, against 1000 and 12 ms single-threaded: doc/benchmarks.md).
+        # The helper ignores the global ROS arguments (a node-name remap is this node's).
+        self._action_stop = threading.Event()
+        self._action_node = Node(f'{self.get_name()}_verify', namespace=self.get_namespace(),
+                                 context=self.context, use_global_arguments=False,
+                                 start_parameter_services=False)
         self._action_server = ActionServer(
-            self, PlanVerifiedPushes, '~/plan_verified', execute_callback=self._execute_goal,
-            goal_callback=self._on_goal, handle_accepted_callback=self._on_goal_accepted,
-            cancel_callback=self._on_cancel, callback_group=MutuallyExclusiveCallbackGroup())
+            self._action_node, PlanVerifiedPushes, self.resolve_service_name('~/plan_verified'),
+            execute_callback=self._execute_goal, goal_callback=self._on_goal,
+            handle_accepted_callback=self._on_goal_accepted, cancel_callback=self._on_cancel,
+            callback_group=MutuallyExclusiveCallbackGroup())
+        self._action_executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS,
+                                                      context=self.context)
+        self._action_executor.add_node(self._action_node)
+        self._action_thread = threading.Thread(
+            target=spin, args=(self._action_executor, self.context, self._action_stop.is_set),
+            name='plan_verified', daemon=True)
+        self._action_thread.start()
 
     def destroy_node(self) -> None:
-        """Destroy the action server, then the node."""
+        """Stop a running goal and the action's executor; destroy the action, then the node."""
+        self._action_stop.set()
+        self._action_thread.join()
+        self._action_executor.shutdown()
         self._action_server.destroy()
+        self._action_node.destroy_node()
         super().destroy_node()
 
     @property
@@ -734,7 +758,7 @@ class SeatingPlannerNode(Node):
 
         def should_stop() -> bool:
             return (goal_handle.is_cancel_requested or key in self._preempted
-                    or not self.context.ok())
+                    or self._action_stop.is_set() or not self.context.ok())
 
         def progress(report) -> None:
             self._publish_progress(goal_handle, report, start)
@@ -858,9 +882,9 @@ class SeatingPlannerNode(Node):
             f'keeps serving; logged once):\n{trace}')
 
 
-def spin(executor, context) -> None:
+def spin(executor, context, stop: Callable[[], bool] = lambda: False) -> None:
     """
-    Spin until ``context`` is shut down (by SIGINT/SIGTERM through rclpy's handlers).
+    Spin until ``context`` is shut down (by SIGINT/SIGTERM through rclpy's handlers) or ``stop()``.
 
     ``spin_once`` with a timeout rather than ``Executor.spin()``: the loop
     re-checks the context at least every :data:`SHUTDOWN_POLL` seconds, so the
@@ -870,7 +894,7 @@ def spin(executor, context) -> None:
     raised because the context went away during an iteration ends the loop
     too; with the context still valid it is re-raised.
     """
-    while context.ok():
+    while context.ok() and not stop():
         try:
             executor.spin_once(timeout_sec=SHUTDOWN_POLL)
         except ExternalShutdownException:
@@ -885,7 +909,7 @@ def main(args=None) -> int:
     """Run the node until SIGINT or SIGTERM; return the exit code (0, or 2 on bad parameters)."""
     rclpy.init(args=args)
     node = None
-    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
+    executor = SingleThreadedExecutor()
     code = 0
     try:
         node = SeatingPlannerNode()
