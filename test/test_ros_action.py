@@ -1,5 +1,5 @@
 """
-The ``~/plan_verified`` action in-process: the node on a MultiThreadedExecutor, an ActionClient.
+The ``~/plan_verified`` action in-process: the node on a SingleThreadedExecutor, an ActionClient.
 
 The node spins in a thread of its own with the executor ``main`` uses; the
 test's client node spins in the test thread.  Verification is the real
@@ -23,12 +23,12 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.action import ActionClient
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 import ros_helpers as rh
 from seating_planner.errors import InvalidInputError
 from seating_planner.planner import Planner
 from seating_planner.ros_node import (
-    DEFAULTS, EXECUTOR_THREADS, goal_config, NodeConfig, SeatingPlannerNode, spin)
+    DEFAULTS, goal_config, NodeConfig, SeatingPlannerNode, spin)
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
 from seating_planner_interfaces.action import PlanVerifiedPushes
@@ -76,7 +76,7 @@ class Gate:
 
 
 class Harness:
-    """The node spun by a MultiThreadedExecutor thread; a client node spun by the test."""
+    """The node spun in a thread, as main() spins it (its action on its own executor); a client."""
 
     def __init__(self, executor, node, client):
         self.executor, self.node, self.client = executor, node, client
@@ -147,7 +147,7 @@ def make_harness():
             node = SeatingPlannerNode(context=ctx, start_parameter_services=False,
                                       parameter_overrides=rh.node_overrides(**parameters))
             stack.callback(node.destroy_node)
-            executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS, context=ctx)
+            executor = SingleThreadedExecutor(context=ctx)
             executor.add_node(node)
             thread = threading.Thread(target=spin, args=(executor, ctx), daemon=True)
             thread.start()
