@@ -20,7 +20,8 @@ import platform
 
 import numpy as np
 from seating_planner.candidates import Candidate
-from seating_planner.jamming import can_hold, contacts_at, held_wrench, jamming_subset
+from seating_planner.jamming import (
+    can_hold, contacts_at, held_wrench, jam_friction_share, jamming_subset)
 from seating_planner.scenario import load_scenario
 from study_engine_agreement import outcomes_for, ROOT, SCENARIOS
 
@@ -33,23 +34,6 @@ def predict(points, normals, friction, wrench) -> str:
     if jamming_subset(points, normals, friction, wrench) is not None:
         return 'jam'
     return 'seat' if can_hold(points, normals, friction, wrench) else 'escape'
-
-
-def jam_friction_share(points, normals, friction, wrench, steps: int = 20) -> float:
-    """Return the smallest s in [0, 1] with a jam at friction s * mu (bisection; 1 if none)."""
-    friction = np.asarray(friction, dtype=float)
-    if jamming_subset(points, normals, friction, wrench) is None:
-        return 1.0
-    lo, hi = 0.0, 1.0
-    if jamming_subset(points, normals, 0.0 * friction, wrench) is not None:
-        return 0.0
-    for _ in range(steps):
-        mid = 0.5 * (lo + hi)
-        if jamming_subset(points, normals, mid * friction, wrench) is None:
-            lo = mid
-        else:
-            hi = mid
-    return hi
 
 
 def shares(title: str, values, outcomes) -> None:
