@@ -17,8 +17,8 @@ import numpy.typing as npt
 from scipy.optimize import linprog
 
 from seating_planner.errors import InvalidInputError, SolverError
-from seating_planner.geometry import Boundary, fixel_contacts, pose_matrix
-from seating_planner.model import contact_jacobians, cross2, Fixel
+from seating_planner.geometry import Boundary, cross2, fixel_contacts, pose_matrix
+from seating_planner.model import contact_jacobians, Fixel
 
 #: A subset balances the wrench when the L1 residual of the best balance is at
 #: most this (the wrench scaled to unit length, the moment divided by the

@@ -12,6 +12,7 @@ from typing import Optional, Sequence, Tuple, TYPE_CHECKING
 import numpy as np
 
 from seating_planner.errors import InvalidInputError
+from seating_planner.geometry.frames import cross2  # paper eq 5
 # The conversions live in seating_planner.validation; model re-exports them for its
 # importers (from seating_planner.model import as_scalar, ... keeps working).
 from seating_planner.validation import (  # noqa: F401
@@ -21,13 +22,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from seating_planner.geometry import Boundary
 
 PART_KINDS = ('body', 'point')
-
-
-def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    r"""Planar cross product :math:`a \otimes b = a_x b_y - a_y b_x` (paper eq 5), broadcast."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def rot90(v: np.ndarray) -> np.ndarray:
