@@ -57,8 +57,7 @@ class VerifiedPushes:
     rollouts: int
 
 
-def seated_balance(boundary, fixels, candidate: Candidate,
-                   wrench_pose: np.ndarray) -> Tuple[bool, bool]:
+def seated_balance(seated, candidate: Candidate, wrench_pose: np.ndarray) -> Tuple[bool, bool]:
     r"""
     Return (stays seated, may jam) for a held candidate at the seated pose.
 
@@ -67,20 +66,21 @@ def seated_balance(boundary, fixels, candidate: Candidate,
     (:func:`seating_planner.jamming.held_wrench`).  Stays seated: all the seated
     contacts can balance it (:func:`seating_planner.jamming.can_hold`); may
     jam: a proper subset can (:func:`seating_planner.jamming.jamming_subset`).
+    ``seated`` is ``contacts_at(boundary, fixels)``: the contacts at the goal pose.
     """
-    points, normals, friction = contacts_at(boundary, fixels)
+    points, normals, friction = seated
     wrench = held_wrench(candidate, wrench_pose)
     stays = can_hold(points, normals, friction, wrench)
     jams = stays and jamming_subset(points, normals, friction, wrench) is not None
     return bool(stays), bool(jams)
 
 
-def order_candidates(boundary, fixels, candidates: Sequence[Candidate],
+def order_candidates(seated, candidates: Sequence[Candidate],
                      wrench_pose: np.ndarray) -> List[int]:
     """Return the candidates to verify: held-stable without a predicted jam, then with one."""
     clean, jamming = [], []
     for i, cand in enumerate(candidates):
-        stays, jams = seated_balance(boundary, fixels, cand, wrench_pose)
+        stays, jams = seated_balance(seated, cand, wrench_pose)
         if stays:
             (jamming if jams else clean).append(i)
     return clean + jamming
@@ -137,7 +137,8 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     for i, cand in enumerate(cands):
         if cand.source == 'region':
             seeds[i] = _match_seed(cand, points, pose)
-    order = order_candidates(boundary, fixels, cands, pose)
+    seated = contacts_at(boundary, fixels)     # the same for every candidate
+    order = order_candidates(seated, cands, pose)
     region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
     strike_default = float(np.median(region_sizes)) if region_sizes else \
         float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
@@ -168,7 +169,7 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     def neighbours(i: int, round_: int) -> List[PushSpec]:
         out = []
         for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
-            if not known(near) and seated_balance(boundary, fixels, near, pose)[0]:
+            if not known(near) and seated_balance(seated, near, pose)[0]:
                 out.append(add(near, None))
         return out
 
