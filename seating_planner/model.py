@@ -78,13 +78,14 @@ class Part:
             if self.inertia is not None:
                 raise InvalidInputError('a point part has no inertia', field='part.inertia')
         velocity = self.velocity
-        try:
-            size = np.size(velocity)
-        except (TypeError, ValueError):
-            size = None                 # ragged: as_vector names the field below
-        if self.kind == 'point' and size == 3:
-            raise InvalidInputError(
-                'a point part has 2 velocity components (vx, vy)', field='part.velocity')
+        if self.kind == 'point':
+            try:
+                size = np.size(velocity)
+            except (TypeError, ValueError):
+                size = None             # ragged: as_vector names the field below
+            if size == 3:
+                raise InvalidInputError(
+                    'a point part has 2 velocity components (vx, vy)', field='part.velocity')
         object.__setattr__(self, 'velocity', as_vector(velocity, self.dof, 'part.velocity'))
         pose = self.pose
         if self.kind == 'point' and pose is not None and np.size(pose) == 2:
@@ -147,6 +148,21 @@ class Contact:
         seated = self.point if self.seated_point is None else self.seated_point
         object.__setattr__(
             self, 'seated_point', as_vector(seated, 2, f'{self.name}.seated_point'))
+
+    @classmethod
+    def _trusted(cls, point: np.ndarray, normal: np.ndarray, gap: float, friction: float,
+                 seated_point: np.ndarray, name: str) -> 'Contact':
+        """
+        Return a contact of values that are already what ``__post_init__`` makes them.
+
+        For :func:`problem_from_fixels`: read-only float ``(2,)`` arrays (the normal
+        renormalised by :func:`as_unit_normal`), a finite gap >= 0 and a validated
+        friction, from fixels and a ray cast; nothing is checked again.
+        """
+        contact = object.__new__(cls)
+        contact.__dict__.update(point=point, normal=normal, gap=gap, friction=friction,
+                                seated_point=seated_point, name=name)
+        return contact
 
 
 @dataclass(frozen=True)
@@ -231,8 +247,10 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     normals = np.asarray(normals, dtype=float)
     tangents = rot90(normals)
     if dof == 3:
-        w_n = np.vstack([normals.T, cross2(points, normals)])
-        w_t = np.vstack([tangents.T, cross2(points, tangents)])
+        # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
+        # depend on the layout in their last bits.
+        w_n = np.array([*normals.T, cross2(points, normals)], order='F')
+        w_t = np.array([*tangents.T, cross2(points, tangents)], order='F')
     else:
         w_n = normals.T.copy()
         w_t = tangents.T.copy()
@@ -333,34 +351,60 @@ def build_model(problem: Problem) -> DiscreteModel:
 
     """
     part = problem.part
-    nc = problem.n_contacts
-    points = np.array([c.point for c in problem.contacts])
-    normals = np.array([c.normal for c in problem.contacts])
-    w_n, w_t = contact_jacobians(points, normals, part.dof)
-    w_f = np.empty((part.dof, 2 * nc))
+    contacts = problem.contacts
+    nc, dof = len(contacts), part.dof
+    points = np.array([c.point for c in contacts])
+    normals = np.array([c.normal for c in contacts])
+    w_n, w_t = contact_jacobians(points, normals, dof)
+    w_f = np.empty((dof, 2 * nc))
     w_f[:, 0::2] = w_t
     w_f[:, 1::2] = -w_t
-    e_mat = np.kron(np.eye(nc), np.ones((2, 1)))
-    mu = np.array([c.friction for c in problem.contacts])
-    u_mat = np.diag(mu)
-    m_mat = part.mass_matrix
-    m_inv = np.diag(1.0 / np.diag(m_mat))
+    e_mat, minus_e_t = _friction_blocks(nc)
+    mu = np.array([c.friction for c in contacts])
+    m_mat, m_inv = _mass_matrices(part.mass, part.inertia if dof == 3 else None)
     h = problem.time_step
-    psi = np.array([c.gap for c in problem.contacts])
+    psi = np.array([c.gap for c in contacts])
     nu = np.array(part.velocity)
-    zero_nn = np.zeros((nc, nc))
-    b_mat = np.block([
-        [w_n.T @ m_inv @ w_n, w_n.T @ m_inv @ w_f, zero_nn],
-        [w_f.T @ m_inv @ w_n, w_f.T @ m_inv @ w_f, e_mat],
-        [u_mat, -e_mat.T, zero_nn],
-    ])
-    p_mat = np.vstack([w_n.T @ m_inv, w_f.T @ m_inv, np.zeros((nc, part.dof))])
-    a_vec = np.concatenate([w_n.T @ nu + psi / h, w_f.T @ nu, np.zeros(nc)])
-    arrays = [m_mat, m_inv, w_n, w_t, w_f, e_mat, u_mat, b_mat, p_mat, a_vec, psi, nu, mu]
+    # G = [W_n W_f]: the top-left blocks of B are G^T M^-1 G, the top of P is G^T M^-1.
+    g_mat = np.hstack([w_n, w_f])
+    g_m_inv = g_mat.T @ m_inv
+    n3 = 3 * nc
+    b_mat = np.zeros((4 * nc, 4 * nc))
+    b_mat[:n3, :n3] = g_m_inv @ g_mat
+    b_mat[nc:n3, n3:] = e_mat
+    u_mat = np.diag(mu)
+    b_mat[n3:, :nc] = u_mat
+    b_mat[n3:, nc:n3] = minus_e_t
+    p_mat = np.zeros((4 * nc, dof))
+    p_mat[:n3] = g_m_inv
+    a_vec = np.zeros(4 * nc)
+    a_vec[:nc] = w_n.T @ nu + psi / h
+    a_vec[nc:n3] = w_f.T @ nu
+    arrays = [w_n, w_t, w_f, u_mat, b_mat, p_mat, a_vec, psi, nu, mu]
     for arr in arrays:
         arr.setflags(write=False)
     return DiscreteModel(M=m_mat, M_inv=m_inv, W_n=w_n, W_t=w_t, W_f=w_f, E=e_mat, U=u_mat,
                          B=b_mat, P=p_mat, a=a_vec, psi=psi, nu=nu, h=h, mu=mu)
+
+
+@functools.lru_cache(maxsize=8)
+def _friction_blocks(nc: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Return E (eq 14: ``(2 n_c, n_c)``, block diagonal of ``e = (1, 1)``) and -E^T, read-only."""
+    e_mat = np.kron(np.eye(nc), np.ones((2, 1)))
+    minus_e_t = -e_mat.T
+    for arr in (e_mat, minus_e_t):
+        arr.setflags(write=False)
+    return e_mat, minus_e_t
+
+
+@functools.lru_cache(maxsize=64)
+def _mass_matrices(mass: float, inertia: Optional[float]) -> Tuple[np.ndarray, np.ndarray]:
+    """Return M of eq (5) and its inverse, read-only (``inertia`` None: a point part)."""
+    m_mat = np.diag([mass, mass] if inertia is None else [mass, mass, inertia])
+    m_inv = np.diag(1.0 / np.diag(m_mat))
+    for arr in (m_mat, m_inv):
+        arr.setflags(write=False)
+    return m_mat, m_inv
 
 
 @dataclass(frozen=True)
@@ -435,28 +479,37 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
     positions = np.array([f.position for f in fixels])
     normals = np.array([f.normal for f in fixels])
     now = fixel_contacts(part.boundary, part.pose, positions, normals)
-    seated = _seated_points(part.boundary, positions.tobytes(), normals.tobytes())
+    seated, contact_normals = _fixture_contacts(
+        part.boundary, positions.tobytes(), normals.tobytes())
+    points = now.r
+    points.setflags(write=False)
+    gaps = now.gaps.tolist()
     contacts = tuple(
-        Contact(point=now.r[i], normal=normals[i], gap=float(now.gaps[i]),
-                friction=fixels[i].friction, seated_point=seated[i], name=f'fixels[{i}]')
+        Contact._trusted(points[i], contact_normals[i], gaps[i], fixels[i].friction,
+                         seated[i], f'fixels[{i}]')
         for i in range(len(fixels)))
     return Problem(part, contacts, time_step)
 
 
 @functools.lru_cache(maxsize=64)
-def _seated_points(boundary: 'Boundary', positions: bytes, normals: bytes) -> np.ndarray:
+def _fixture_contacts(boundary: 'Boundary', positions: bytes, normals: bytes
+                      ) -> Tuple[np.ndarray, np.ndarray]:
     """
-    Return the fixels' ray hits with the part at the goal pose, ``(k, 2)``, read-only.
+    Return the fixels' seated contact points and their contact normals, read-only ``(k, 2)``.
 
-    They depend on the fixture and the boundary only, not on the current pose,
-    so a node replanning every new pose computes them once per fixture
-    (memoised on the values: the boundary hashes its points, the fixel arrays
-    are passed as bytes).
+    The seated points are the fixels' ray hits with the part at the goal pose;
+    the contact normals are the fixel normals through :func:`as_unit_normal`, as
+    the :class:`Contact` constructor would make them.  Both depend on the fixture
+    and the boundary only, not on the current pose, so a node replanning every
+    new pose computes them once per fixture (memoised on the values: the boundary
+    hashes its points, the fixel arrays are passed as bytes).
     """
     from seating_planner.geometry import fixel_contacts
 
     pos = np.frombuffer(positions, dtype=float).reshape(-1, 2)
     nrm = np.frombuffer(normals, dtype=float).reshape(-1, 2)
     seated = np.array(fixel_contacts(boundary, np.zeros(3), pos, nrm).r)
-    seated.setflags(write=False)
-    return seated
+    unit = np.array([as_unit_normal(n, 'fixels.normal') for n in nrm]).reshape(-1, 2)
+    for arr in (seated, unit):
+        arr.setflags(write=False)
+    return seated, unit

@@ -53,7 +53,7 @@ def as_vector(value, size: int, name: str) -> np.ndarray:
     if arr.shape != (size,):
         raise InvalidInputError(
             f'expected {size} numbers, got shape {arr.shape}', field=name)
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InvalidInputError('must be finite (no NaN or inf)', field=name)
     arr.setflags(write=False)
     return arr
@@ -188,7 +188,7 @@ def check_magnitude(values: Any, field: str, limit: float = MAX_MAGNITUDE) -> No
         largest = abs(float(values))
     else:
         arr = np.abs(np.asarray(values, dtype=float))
-        largest = float(np.max(arr)) if arr.size else 0.0
+        largest = float(arr.max()) if arr.size else 0.0
     if largest > limit:
         raise InvalidInputError(f'must be within +-{limit:g}, got a value of magnitude '
                                 f'{largest:.6g}', field=field)

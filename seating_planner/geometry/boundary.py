@@ -325,6 +325,14 @@ class Boundary:
         """
         return self._bezier
 
+    def vertex_tuples(self) -> Tuple[Tuple[float, float], ...]:
+        """Return the points as ``(x, y)`` float pairs (computed once; for plain-float code)."""
+        ring = self.__dict__.get('_vertex_tuples')
+        if ring is None:        # the boundary is immutable
+            ring = tuple((x, y) for x, y in self.points.tolist())
+            object.__setattr__(self, '_vertex_tuples', ring)
+        return ring
+
     def _index(self, segment: npt.ArrayLike, tau: npt.ArrayLike
                ) -> Tuple[np.ndarray, np.ndarray]:
         seg, tt = np.broadcast_arrays(np.asarray(segment), np.asarray(tau, dtype=float))

@@ -6,7 +6,8 @@ the distance along its normal ray to the part (:func:`fixel_contacts`).
 """
 
 from dataclasses import dataclass
-from typing import Tuple, TYPE_CHECKING
+import math
+from typing import Sequence, Tuple, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -22,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 @dataclass(frozen=True)
 class _Cast:
-    """Batched result of casting ``k`` rays (part frame, unit directions)."""
+    """Result of casting ``k`` rays (part frame): arrays from _cast, lists from _cast_polygon."""
 
     hit: np.ndarray        # (k,) bool: the forward ray (s >= 0) meets the boundary
     distance: np.ndarray   # (k,) first hit distance (NaN if none)
@@ -106,6 +107,95 @@ def _cast(bez: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> _Cast:
     crossings = np.sum(change & (s_at > tol[:, None]), axis=1)
     return _Cast(hit=hit, distance=distance, segment=segment.astype(int), tau=tau,
                  crossings=crossings.astype(int), on_line=on_line, tolerance=tol)
+
+
+def _as_lists(cast: _Cast) -> _Cast:
+    """Return ``cast`` with its arrays as lists (the form :func:`_cast_polygon` returns)."""
+    return _Cast(hit=cast.hit.tolist(), distance=cast.distance.tolist(),
+                 segment=cast.segment.tolist(), tau=cast.tau.tolist(),
+                 crossings=cast.crossings.tolist(), on_line=cast.on_line.tolist(),
+                 tolerance=cast.tolerance.tolist())
+
+
+#: Polygons with at most this many segments have their fixel rays cast in plain floats
+#: (:func:`_cast_polygon`); larger ones, and B-splines, by the batched :func:`_cast`.
+PLAIN_CAST_SEGMENTS = 32
+
+
+def _root_linear(f0: float, f1: float) -> float:
+    """Return the root in [0, 1] of ``(1 - t) f0 + t f1``, or NaN: :func:`_roots_linear`, one."""
+    slope = f1 - f0
+    if not abs(slope) > 1e-7 * max(abs(f0), abs(slope)):
+        return math.nan
+    t = -f0 / slope
+    if not -1e-9 <= t <= 1.0 + 1e-9:
+        return math.nan
+    return 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+
+
+def _cast_polygon(ring: Sequence[Tuple[float, float]], origins: Sequence[Sequence[float]],
+                  dirs: Sequence[Sequence[float]]) -> _Cast:
+    r"""
+    Cast rays against a polygon in plain floats: :func:`_cast` for degree 1, a few rays.
+
+    Segment ``i`` runs from ``ring[i]`` to ``ring[i + 1 mod n]``; with the vertices
+    relative to the ray origin, :math:`f_j = \hat{d} \times (p_j - o)` and
+    :math:`s_j = \hat{d} \cdot (p_j - o)`, the segment's line coordinates are
+    :math:`f(\tau) = (1 - \tau) f_i + \tau f_{i+1}` and likewise :math:`s(\tau)`.
+    The arithmetic is :func:`_cast`'s, operation for operation (a two-term numpy sum
+    is ``a + b + 0.0``: it never returns -0.0), so the results are bit-for-bit equal
+    (test/test_fast_paths.py compares them).  Returns a :class:`_Cast` of lists.
+    """
+    n = len(ring)
+    hits, distances, segments, taus, crossings, on_lines, tols = [], [], [], [], [], [], []
+    for (ox, oy), (dx, dy) in zip(origins, dirs):
+        f, s, size = [], [], 0.0
+        for px, py in ring:
+            rx, ry = px - ox, py - oy
+            f.append(dx * ry - dy * rx)
+            s.append(dx * rx + dy * ry + 0.0)
+            size = max(size, abs(rx), abs(ry))
+        tol = RELATIVE_TOLERANCE * size
+        best, best_seg, best_tau, on_line = math.inf, -1, math.nan, False
+        pieces = []     # (f > tol at the middle, s > tol at the end) of each piece
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            f0, f1, s0, s1 = f[i], f[j], s[i], s[j]
+            if max(abs(f0), abs(f1)) <= tol:        # the segment lies on the line
+                root = math.nan
+                candidates = (0.0, 1.0, _root_linear(s0, s1))
+            else:
+                root = _root_linear(f0, f1)
+                candidates = (root,)
+            for t in candidates:
+                if t != t:                          # NaN: no candidate
+                    continue
+                st = (1.0 - t) * s0 + t * s1 + 0.0
+                if abs(st) <= tol:
+                    on_line = True
+                if st >= -tol:
+                    d = st if st > 0.0 else 0.0     # np.maximum(st, 0.0)
+                    if d < best:                    # the first smallest, as np.argmin
+                        best, best_seg, best_tau = d, i, t
+            # The pieces between the sorted breaks 0, root (1 if none), 1; _cast's two
+            # further empty pieces at tau = 1 repeat the last one and add no change.
+            tb = 1.0 if root != root else root
+            m0, m1 = 0.5 * (0.0 + tb), 0.5 * (tb + 1.0)
+            pieces.append(((1.0 - m0) * f0 + m0 * f1 > tol, (1.0 - tb) * s0 + tb * s1 > tol))
+            pieces.append(((1.0 - m1) * f0 + m1 * f1 > tol, s1 > tol))
+            pieces.append((f1 > tol, s1 > tol))
+        following = pieces[1:] + pieces[:1]
+        crossings.append(sum(1 for (above, beyond), (nxt, _) in zip(pieces, following)
+                             if beyond and above != nxt))
+        hit = best < math.inf
+        hits.append(hit)
+        distances.append((0.0 if best <= tol else best) if hit else math.nan)
+        segments.append(best_seg)
+        taus.append(best_tau)
+        on_lines.append(on_line)
+        tols.append(tol)
+    return _Cast(hit=hits, distance=distances, segment=segments, tau=taus, crossings=crossings,
+                 on_line=on_lines, tolerance=tols)
 
 
 @dataclass(frozen=True)
@@ -263,37 +353,52 @@ def fixel_contacts(boundary: 'Boundary', pose: npt.ArrayLike, positions: npt.Arr
         raise GeometryError(f'fixel positions and normals must both have shape (k, 2), got '
                             f'{pos.shape} and {nrm.shape}', field='fixels')
     k = pos.shape[0]
-    finite = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(nrm), axis=1)
-    if not np.all(finite):
+    finite = np.isfinite(pos).all(axis=1) & np.isfinite(nrm).all(axis=1)
+    if not finite.all():
         i = int(np.argmin(finite))
         raise GeometryError('fixel position and normal must be finite', field=f'fixels[{i}]')
-    length = np.linalg.norm(nrm, axis=1)
-    if np.any(length == 0):
+    length = np.sqrt((nrm * nrm).sum(axis=1))     # np.linalg.norm(nrm, axis=1)
+    if (length == 0).any():
         i = int(np.argmax(length == 0))
         raise GeometryError('fixel normal is zero', field=f'fixels[{i}]')
-    unit = nrm / length[:, None] if k else nrm
     rot, trans = pose_matrix(pose)
     if k == 0:
         empty = np.zeros((0, 2))
         return FixelGeometry(np.zeros(0), empty, empty, np.zeros(0, int), np.zeros(0))
-    op, dp = _rays_part_frame(pose, np.vstack([pos, pos]), np.vstack([unit, -unit]))
-    cast = _cast(boundary.bezier(), op, dp)
+    unit = nrm / length[:, None]
+    # The forward rays, part frame; a backward ray is cast only to report a penetration.
+    op, dp = (pos - trans) @ rot, unit @ rot
+    plain = boundary.degree == 1 and boundary.n_segments <= PLAIN_CAST_SEGMENTS
+    if plain:
+        cast = _cast_polygon(boundary.vertex_tuples(), op.tolist(), dp.tolist())
+    else:
+        cast = _as_lists(_cast(boundary.bezier(), op, dp))
     for i in range(k):
         if cast.on_line[i]:
             continue
         if cast.crossings[i] % 2 == 1:
-            depth = cast.distance[k + i]
+            back = _cast(boundary.bezier(), op[i:i + 1], (-unit[i:i + 1]) @ rot)
             raise GeometryError(
                 f'fixel at {pos[i].tolist()} lies inside the part at pose '
-                f'{np.asarray(pose, dtype=float).tolist()} (penetration {depth:.6g} m '
-                f'along the fixel normal)', field=f'fixels[{i}]')
+                f'{np.asarray(pose, dtype=float).tolist()} (penetration '
+                f'{back.distance[0]:.6g} m along the fixel normal)', field=f'fixels[{i}]')
         if not cast.hit[i]:
             raise GeometryError(
                 f'the normal ray of the fixel at {pos[i].tolist()} in direction '
                 f'{unit[i].tolist()} misses the part (does the normal point toward the '
                 f'part?)', field=f'fixels[{i}]')
-    seg = cast.segment[:k]
-    tau = cast.tau[:k]
-    gaps = np.where(cast.on_line[:k], 0.0, cast.distance[:k])
-    points = bezier_eval(boundary.bezier()[seg], tau) @ rot.T + trans
-    return FixelGeometry(gaps=gaps, points=points, r=points - trans, segments=seg, taus=tau)
+    seg, tau = cast.segment, cast.tau
+    gaps = [0.0 if on else d for on, d in zip(cast.on_line, cast.distance)]
+    if plain:
+        ring = boundary.vertex_tuples()
+        n = len(ring)
+        local = []
+        for i, t in zip(seg, tau):      # bezier_eval of degree 1, numpy's summation
+            (ax, ay), (bx, by) = ring[i], ring[i + 1 if i + 1 < n else 0]
+            local.append(((1.0 - t) * ax + t * bx + 0.0, (1.0 - t) * ay + t * by + 0.0))
+        local = np.array(local)
+    else:
+        local = bezier_eval(boundary.bezier()[seg], tau)
+    points = local @ rot.T + trans
+    return FixelGeometry(gaps=np.array(gaps), points=points, r=points - trans,
+                         segments=np.array(seg), taus=np.array(tau))
