@@ -69,7 +69,7 @@ def pose_matrix(pose: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
                                 field='pose') from None
     if pose.shape != (3,):
         raise InvalidInputError(f'pose must have shape (3,), got {pose.shape}', field='pose')
-    if not np.all(np.isfinite(pose)):
+    if not np.isfinite(pose).all():
         raise InvalidInputError('pose must be finite', field='pose')
     return _rotation(float(pose[2])), pose[:2].copy()
 

@@ -144,7 +144,7 @@ def _cast_polygon(ring: Sequence[Tuple[float, float]], origins: Sequence[Sequenc
     :math:`f(\tau) = (1 - \tau) f_i + \tau f_{i+1}` and likewise :math:`s(\tau)`.
     The arithmetic is :func:`_cast`'s, operation for operation (a two-term numpy sum
     is ``a + b + 0.0``: it never returns -0.0), so the results are bit-for-bit equal
-    (test/test_fast_paths.py compares them).  Returns a :class:`_Cast` of lists.
+    (test/test_fast_geometry.py compares them).  Returns a :class:`_Cast` of lists.
     """
     n = len(ring)
     hits, distances, segments, taus, crossings, on_lines, tols = [], [], [], [], [], [], []
@@ -196,6 +196,22 @@ def _cast_polygon(ring: Sequence[Tuple[float, float]], origins: Sequence[Sequenc
         tols.append(tol)
     return _Cast(hit=hits, distance=distances, segment=segments, tau=taus, crossings=crossings,
                  on_line=on_lines, tolerance=tols)
+
+
+def _polygon_points(ring: Sequence[Tuple[float, float]], segments: Sequence[int],
+                    taus: Sequence[float]) -> list:
+    r"""
+    Return the points :math:`(1 - \tau) p_i + \tau p_{i+1}` of polygon segments as pairs.
+
+    :func:`bezier_eval` of degree 1 in plain floats, with numpy's summation
+    (``a + b + 0.0``), so bit-for-bit equal to it.
+    """
+    n = len(ring)
+    out = []
+    for i, t in zip(segments, taus):
+        (ax, ay), (bx, by) = ring[i], ring[i + 1 if i + 1 < n else 0]
+        out.append(((1.0 - t) * ax + t * bx + 0.0, (1.0 - t) * ay + t * by + 0.0))
+    return out
 
 
 @dataclass(frozen=True)
@@ -390,13 +406,7 @@ def fixel_contacts(boundary: 'Boundary', pose: npt.ArrayLike, positions: npt.Arr
     seg, tau = cast.segment, cast.tau
     gaps = [0.0 if on else d for on, d in zip(cast.on_line, cast.distance)]
     if plain:
-        ring = boundary.vertex_tuples()
-        n = len(ring)
-        local = []
-        for i, t in zip(seg, tau):      # bezier_eval of degree 1, numpy's summation
-            (ax, ay), (bx, by) = ring[i], ring[i + 1 if i + 1 < n else 0]
-            local.append(((1.0 - t) * ax + t * bx + 0.0, (1.0 - t) * ay + t * by + 0.0))
-        local = np.array(local)
+        local = np.array(_polygon_points(boundary.vertex_tuples(), seg, tau))
     else:
         local = bezier_eval(boundary.bezier()[seg], tau)
     points = local @ rot.T + trans
