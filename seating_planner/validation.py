@@ -216,7 +216,20 @@ def check_fixels(part: 'Part', fixels: Sequence['Fixel'], field: str = 'fixels')
     _check_fixel_values(fixels)
 
 
+def _within(arrays: Sequence[np.ndarray], limit: float) -> bool:
+    """
+    Return whether every entry of the small float ``arrays`` has magnitude <= ``limit``.
+
+    The common case of :func:`check_magnitude` over a few 2-vectors in plain floats;
+    False for a NaN, so that the callers' per-field checks then decide and name the field.
+    """
+    return all(abs(v) <= limit for arr in arrays for v in arr.tolist())
+
+
 def _check_fixel_values(fixels: Sequence['Fixel']) -> None:
+    if _within([f.position for f in fixels], MAX_MAGNITUDE) and \
+            all(abs(f.friction) <= MAX_FRICTION for f in fixels):
+        return
     for fixel in fixels:
         check_magnitude(fixel.position, f'{fixel.name}.position')
         check_magnitude(fixel.friction, f'{fixel.name}.friction', MAX_FRICTION)
@@ -237,8 +250,9 @@ def check_part(part: 'Part') -> None:
     check_range(part.mass, 'part.mass', *MASS_RANGE)
     if part.kind == 'body':
         check_range(part.inertia, 'part.inertia', *INERTIA_RANGE)
-    check_magnitude(part.velocity, 'part.velocity')
-    check_magnitude(part.pose[:2], 'part.pose')
+    if not _within([part.velocity, part.pose[:2]], MAX_MAGNITUDE):
+        check_magnitude(part.velocity, 'part.velocity')
+        check_magnitude(part.pose[:2], 'part.pose')
     if part.boundary is not None:
         check_magnitude(part.boundary.points, 'part.boundary.points')
 
@@ -261,9 +275,12 @@ def check_limits(scenario: 'Scenario') -> None:
     problem = scenario.problem
     check_part(problem.part)
     check_range(problem.time_step, 'time_step', *TIME_STEP_RANGE)
-    for contact in problem.contacts:
-        check_magnitude(contact.point, f'{contact.name}.point')
-        check_magnitude(contact.gap, f'{contact.name}.gap')
-        check_magnitude(contact.friction, f'{contact.name}.friction', MAX_FRICTION)
+    contacts = problem.contacts
+    if not (_within([c.point for c in contacts], MAX_MAGNITUDE) and all(
+            abs(c.gap) <= MAX_MAGNITUDE and abs(c.friction) <= MAX_FRICTION for c in contacts)):
+        for contact in contacts:
+            check_magnitude(contact.point, f'{contact.name}.point')
+            check_magnitude(contact.gap, f'{contact.name}.gap')
+            check_magnitude(contact.friction, f'{contact.name}.friction', MAX_FRICTION)
     _check_fixel_values(scenario.fixels)
     check_magnitude(scenario.pusher.friction, 'pusher.friction', MAX_FRICTION)

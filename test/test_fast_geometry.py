@@ -4,7 +4,8 @@ The plain-float and in-place paths of the scenario and model stages agree bit fo
 ``_cast_polygon`` (plain-float polygon ray cast) against the batched ``_cast``;
 ``fixel_contacts`` on its plain path against its batched path; the trusted contacts
 of ``problem_from_fixels`` against the public ``Contact`` constructor; ``build_model``
-against the block-matrix construction it replaced (kept here as the reference).
+against the block-matrix construction it replaced (kept here as the reference); the
+plain-float range test of ``check_limits`` names the field the per-field checks name.
 Seeded random inputs include exact zeros: vertices and origins on lattice points,
 axis-aligned rays and rays along edges, origins on vertices and edges.
 """
@@ -17,10 +18,12 @@ from problems import (
     egg_fixel_problem, example1, example2, example2_fixel_problem, EXAMPLE2_RECTANGLE,
     l_bracket_fixel_problem)
 import pytest
-from seating_planner.errors import GeometryError
+from seating_planner.errors import GeometryError, InvalidInputError
 from seating_planner.geometry import bezier_eval, Boundary, fixel_contacts, raycast
 from seating_planner.geometry.frames import cross2
-from seating_planner.model import build_model, Contact, Fixel, Part, problem_from_fixels
+from seating_planner.model import (
+    build_model, Contact, Fixel, Part, Problem, problem_from_fixels)
+from seating_planner.scenario import check_fixels, check_limits, Scenario
 
 CAST_FIELDS = ('hit', 'distance', 'segment', 'tau', 'crossings', 'on_line', 'tolerance')
 
@@ -248,3 +251,51 @@ def test_build_model_matches_block_construction():
             assert got.strides == expect.strides, name
             assert got.tobytes() == expect.tobytes(), name
             assert not got.flags.writeable, name
+
+
+def _limit_scenario(**bad):
+    """Return an Example 2 scenario with fixels and the values of ``bad`` put in."""
+    points = [bad.get(f'point{i}', p) for i, p in enumerate(((-1.0, 0.0), (0.0, -1.0),
+                                                             (1.0, -1.0)))]
+    contacts = [Contact(p, (0.0, 1.0), bad.get(f'gap{i}', 0.1), bad.get(f'mu{i}', 0.1),
+                        name=f'contacts[{i}]') for i, p in enumerate(points)]
+    part = Part(1.0, 1.0, bad.get('velocity', (0.0, 0.0, 0.0)), pose=bad.get('pose', (0, 0, 0)))
+    fixels = tuple(Fixel(bad.get(f'position{i}', p), (0.0, 1.0), bad.get(f'fixel_mu{i}', 0.1),
+                         name=f'fixels[{i}]') for i, p in enumerate(points))
+    return Scenario(problem=Problem(part, contacts), fixels=fixels)
+
+
+@pytest.mark.parametrize('bad, field', [
+    ({}, None),
+    ({'velocity': (0.0, 2e6, 0.0)}, 'part.velocity'),
+    ({'pose': (0.0, -2e6, 0.0)}, 'part.pose'),
+    ({'velocity': (0.0, 0.0, 2e6), 'pose': (2e6, 0.0, 0.0)}, 'part.velocity'),
+    ({'point1': (0.0, -2e6)}, 'contacts[1].point'),
+    ({'gap2': 2e6}, 'contacts[2].gap'),
+    ({'mu0': 200.0, 'point1': (2e6, 0.0)}, 'contacts[0].friction'),
+    ({'position2': (2e6, 0.0)}, 'fixels[2].position'),
+    ({'fixel_mu1': 200.0, 'position2': (2e6, 0.0)}, 'fixels[1].friction'),
+])
+def test_check_limits_names_the_first_field_out_of_range(bad, field):
+    scenario = _limit_scenario(**bad)
+    if field is None:
+        check_limits(scenario)
+        check_fixels(scenario.problem.part, scenario.fixels)
+        return
+    with pytest.raises(InvalidInputError) as err:
+        check_limits(scenario)
+    assert err.value.field == field
+    if field.startswith('fixels'):
+        with pytest.raises(InvalidInputError) as err:
+            check_fixels(scenario.problem.part, scenario.fixels)
+        assert err.value.field == field
+
+
+def test_check_limits_leaves_a_nan_to_the_per_field_checks():
+    # A NaN fails the plain-float test; the per-field checks then see no magnitude above
+    # the limit in it (numpy's max of a NaN is NaN) and go on to the next field.
+    scenario = _limit_scenario(point2=(0.0, 2e6))
+    object.__setattr__(scenario.problem.contacts[0], 'point', np.array([np.nan, 0.0]))
+    with pytest.raises(InvalidInputError) as err:
+        check_limits(scenario)
+    assert err.value.field == 'contacts[2].point'
