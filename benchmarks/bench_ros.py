@@ -324,7 +324,8 @@ def main(argv=None) -> int:
     print(f'  machine  {platform.platform()}, {platform.processor() or platform.machine()}, '
           f'{os.cpu_count()} CPUs, Python {platform.python_version()}')
     print(f'  rmw      {rclpy.get_rmw_implementation_identifier()}, client on a '
-          f'SingleThreadedExecutor, node on a MultiThreadedExecutor, cross-process, '
+          f'SingleThreadedExecutor, node (topics, ~/plan) on a SingleThreadedExecutor, '
+          f'canned answer and Trigger on one of their own, cross-process, '
           f'domain {domain} (localhost)')
     for label, series in (('canned answer (no planning: the transport floor)', canned),
                           ('walking pose (1e-5 per call)', services),
@@ -366,7 +367,34 @@ def main(argv=None) -> int:
               f'more than 10 ms, {stalls[1]} of them by more than 20 ms (longest '
               f'{stalls[3]} ms): stalls of the machine, not of the node')
     print(f'subprocess exit codes (SIGTERM): node {codes[0]}, trigger server {codes[1]}')
+    print_table(canned, services, jumping, stream)
     return 0
+
+
+def print_table(canned: dict, walking: dict, jumping: dict, stream: dict) -> None:
+    """Print the figures as the README's table (markdown): p50s, ratios, targets."""
+    def ms(values) -> str:
+        return f'{np.percentile(values, 50) * 1e3:.2f} ms'
+    print()
+    print('| p50 of one run | round trip | planning inside the node | '
+          '÷ canned of the same rounds | issue 12 target |')
+    print('|---|---|---|---|---|')
+    print(f'| `std_srvs/Trigger` (empty call) | {ms(canned["empty"])} | – | – | |')
+    print(f'| canned `PlanSeating` answer (transport floor) | {ms(canned["plan"])} | – | 1 | |')
+    for label, series, target in (('walking pose', walking, 2.0),
+                                  ('jumping pose', jumping, 2.5)):
+        ratio = np.percentile(series['plan'], 50) / np.percentile(series['canned'], 50)
+        verdict = 'met' if ratio <= target else 'not met'
+        print(f'| `~/plan`, {INPUT["name"]}, {label} | {ms(series["plan"])} | '
+              f'{ms(series["planning_time"])} | {ratio:.2f} | ≤ {target:g}: {verdict} |')
+    received = stream['received']
+    if received:
+        backlog = np.array([r[2] for r in received])
+        latency = np.array([r[1] for r in received])
+        print(f'| pose → `~/plan_result`, 100 Hz | {ms(latency)} (p99 '
+              f'{np.percentile(latency, 99) * 1e3:.1f} ms) | {len(received)} plans of '
+              f'{stream["published"]} poses | backlog mean {backlog.mean():.2f}, max '
+              f'{backlog.max()} | backlog 0 |')
 
 
 if __name__ == '__main__':
