@@ -17,6 +17,7 @@ Qhull call (Qhull rejects the flat and coplanar inputs that occur here).
 from dataclasses import dataclass
 import functools
 import itertools
+import math
 from typing import Optional, Tuple
 
 import numpy as np
@@ -41,6 +42,39 @@ def _unit_rows(rows: np.ndarray) -> np.ndarray:
     return rows / _row_norms(rows)[:, None]
 
 
+def _det_small(rows: list) -> float:
+    """Return the determinant of a 2x2 or 3x3 matrix given as nested lists of floats."""
+    if len(rows) == 2:
+        (a, b), (c, d) = rows
+        return a * d - b * c
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def _sigma_bounds(rows: list) -> Tuple[float, float]:
+    r"""
+    Return a lower bound of the least and an upper bound of the largest singular value.
+
+    For a square d x d matrix, d in {2, 3}, given as nested lists of floats:
+    with F the Frobenius norm, :math:`\sigma_{max} \le F` and
+    :math:`|\det| = \prod_i \sigma_i \le \sigma_{min} F^{d-1}`, so
+
+    .. math::
+
+        \sigma_{min} \ge |\det| / F^{d-1}, \qquad \sigma_{max} \le F.
+
+    They replace a singular value decomposition where a matrix is far from
+    singular: the callers ask for twice their threshold, far above the
+    rounding of the determinant and of the singular values (relative 1e-15),
+    and compute the singular values when the bounds do not decide.  Non-finite
+    entries give NaN or 0 bounds, which decide nothing.
+    """
+    frob = math.sqrt(sum(x * x for row in rows for x in row))
+    if frob == 0.0:
+        return 0.0, 0.0
+    return abs(_det_small(rows)) / frob ** (len(rows) - 1), frob
+
+
 @functools.lru_cache(maxsize=64)
 def _strict_lower(n: int) -> np.ndarray:
     """Return the read-only ``(n, n)`` bool mask of the entries below the diagonal."""
@@ -49,16 +83,46 @@ def _strict_lower(n: int) -> np.ndarray:
     return mask
 
 
+#: Up to this many rows :func:`_dedupe_rows` compares them in plain Python floats.
+_SMALL_DEDUPE = 12
+
+
 def _dedupe_rows(rows: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Return the rows of ``rows`` without near-duplicates, keeping first occurrences."""
+    r"""
+    Return the rows of ``rows`` without near-duplicates, keeping first occurrences.
+
+    Row i is dropped when some earlier row j (kept or not) has
+    :math:`\max_c |r_{ic} - r_{jc}| \le tol \max(1, \max_c |r_{ic}|)`.  A few
+    rows (the usual case) are compared in Python floats (:func:`_first_rows`),
+    more with one broadcast; both make the same comparisons of the same values.
+    """
     rows = np.asarray(rows, dtype=float)
     n = len(rows)
     if n < 2:
         return rows
+    if n <= _SMALL_DEDUPE:
+        keep = _first_rows(rows.tolist(), tol)
+        return rows if len(keep) == n else rows[keep]
     scale = np.maximum.reduce(np.abs(rows), axis=1, initial=1.0)    # max(1, max_c |r_c|)
     gap = np.maximum.reduce(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2)
     close = (gap <= tol * scale) & _strict_lower(n)       # (i, j): row i near an earlier j
     return rows[~np.logical_or.reduce(close, axis=1)]
+
+
+def _first_rows(rows: list, tol: float) -> list:
+    """Return the indices of the rows (lists of floats) not near an earlier one (see above)."""
+    keep = []
+    for i, row in enumerate(rows):
+        limit = tol * max(1.0, max(map(abs, row)))
+        for j in range(i):
+            for x, y in zip(row, rows[j]):
+                if not abs(x - y) <= limit:
+                    break
+            else:           # every component within the limit: a duplicate of row j
+                break
+        else:
+            keep.append(i)
+    return keep
 
 
 @functools.lru_cache(maxsize=256)
@@ -193,8 +257,10 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     """
     gens = _unit_rows(np.asarray(generators, dtype=float))
     d = gens.shape[1]
-    # numpy.linalg.matrix_rank(gens, tol=1e-9), without its overhead.
-    if np.count_nonzero(np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
+    # numpy.linalg.matrix_rank(gens, tol=1e-9) >= d, without its overhead: sigma_d(gens)
+    # >= sigma_min of its first d rows (a row subset), bounded below by _sigma_bounds.
+    if (len(gens) < d or not _sigma_bounds(gens[:d].tolist())[0] > 2e-9) and np.count_nonzero(
+            np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
     normals = _supporting(_subset_normals(gens), gens)
@@ -251,9 +317,21 @@ def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
     k, d = a_mat.shape
     if k < d:
         return np.zeros((0, d))
-    combos = _combos(k, d)
+    return _solve_vertices(a_mat, b_vec, *_subset_dets(a_mat))
+
+
+def _subset_dets(a_mat: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the d-subsets of rows ``(C(k, d), d)``, their matrices and determinants."""
+    combos = _combos(*a_mat.shape)
     subs = a_mat[combos]
-    regular = np.abs(np.linalg.det(subs)) >= 1e-10
+    return combos, subs, np.linalg.det(subs)
+
+
+def _solve_vertices(a_mat: np.ndarray, b_vec: np.ndarray, combos: np.ndarray,
+                    subs: np.ndarray, dets: np.ndarray) -> np.ndarray:
+    """Return the vertices of :func:`enumerate_vertices` from :func:`_subset_dets`."""
+    d = a_mat.shape[1]
+    regular = np.abs(dets) >= 1e-10
     if regular.all():
         rhs = b_vec[combos]
     elif regular.any():
@@ -261,7 +339,7 @@ def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
     else:
         return np.zeros((0, d))
     x = np.linalg.solve(subs, rhs[..., None])[..., 0]
-    scale = 1.0 + np.maximum.reduce(np.abs(b_vec))
+    scale = 1.0 + np.abs(b_vec).max()
     feasible = np.logical_and.reduce(x @ a_mat.T >= b_vec - 1e-9 * scale, axis=1)
     return _dedupe_rows(x[feasible], tol=1e-8)
 
@@ -280,15 +358,17 @@ def extreme_rays(a_mat: np.ndarray) -> np.ndarray:
 
 def _facet_rows(a_mat: np.ndarray, b_vec: np.ndarray, vertices: np.ndarray,
                 rays: np.ndarray) -> np.ndarray:
-    """
+    r"""
     Return which inequalities are facets of a pointed, non-empty polyhedron.
 
     Row i is a facet when a vertex lies on its plane and the vertices and
     rays on it span d - 1 dimensions: the differences of the vertices on it
     from the first one on it, with the rays on it, have rank ``>= d - 1``
     (singular values above 1e-8, as ``numpy.linalg.matrix_rank(..., tol=1e-8)``).
-    All the planes are tested in one batched SVD of these matrices padded
-    with zero rows (which do not change the singular values).
+
+    Most planes are decided by a lower bound of that singular value
+    (:func:`_spans_facet`); the others by one batched SVD of these matrices
+    padded with zero rows (which do not change the singular values).
 
     Parameters
     ----------
@@ -310,20 +390,71 @@ def _facet_rows(a_mat: np.ndarray, b_vec: np.ndarray, vertices: np.ndarray,
     k, d = a_mat.shape
     v, r = len(vertices), len(rays)
     on_v = np.abs(vertices @ a_mat.T - b_vec) <= 1e-8 * (1.0 + np.abs(b_vec))     # (v, k)
-    has_v = np.logical_or.reduce(on_v, axis=0)
+    on_r = np.abs(rays @ a_mat.T) <= 1e-8 if r else np.zeros((0, k), dtype=bool)  # (r, k)
+    vert, ray = vertices.tolist(), rays.tolist()
+    facet = np.zeros(k, dtype=bool)
+    undecided = []
+    for i, (vs, rs) in enumerate(zip(on_v.T.tolist(), on_r.T.tolist())):
+        on = [p for p, flag in zip(vert, vs) if flag]
+        if not on:
+            continue
+        span = [[x - y for x, y in zip(p, on[0])] for p in on[1:]]
+        span += [g for g, flag in zip(ray, rs) if flag]
+        if _spans_facet(span, d):
+            facet[i] = True
+        else:
+            undecided.append(i)
+    if not undecided:
+        return facet
     parts = []
     if v > 1:     # with one vertex its difference from itself is a zero row
         first = vertices[on_v.argmax(axis=0)]                                    # (k, d)
         parts.append(np.where(on_v.T[:, :, None], vertices - first[:, None, :], 0.0))
     if r:
-        on_r = np.abs(rays @ a_mat.T) <= 1e-8                                    # (r, k)
         parts.append(np.where(on_r.T[:, :, None], rays, 0.0))
     rows = (v - 1 if v > 1 else 0) + r
     if rows < d:
         parts.append(np.zeros((k, d - rows, d)))
     span = np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]       # (k, n, d)
-    sv = np.linalg.svd(span, compute_uv=False)                                  # (k, d)
-    return has_v & (sv[:, d - 2] > 1e-8)
+    sv = np.linalg.svd(span[undecided], compute_uv=False)                       # (u, d)
+    facet[undecided] = sv[:, d - 2] > 1e-8
+    return facet
+
+
+def _spans_facet(span: list, d: int) -> bool:
+    r"""
+    Return True when rows ``span`` (lists of floats) surely have singular value d-1 above 1e-8.
+
+    False means undecided.  For d = 2 the largest singular value is at least
+    the largest row norm.  For d = 3, with u the longest row and w another,
+    :math:`\sigma_2(span) \ge \sigma_2([u; w])` (rows of a submatrix) and
+    :math:`\sigma_1 \sigma_2 = \lVert u \times w \rVert`,
+    :math:`\sigma_1^2 \le |u|^2 + |w|^2` for the two rows, so
+
+    .. math::
+
+        \sigma_2(span)^2 \ge \frac{\lVert u \times w \rVert^2}{|u|^2 + |w|^2}.
+
+    The bound must exceed twice the threshold plus 1e-13 times the Frobenius
+    norm (far above the rounding of the singular values).
+    """
+    if not span:
+        return False
+    if d == 2:
+        norms2 = [x * x + y * y for x, y in span]
+        need = 2e-8 + 1e-13 * math.sqrt(sum(norms2))
+        return max(norms2) > need * need
+    norms2 = [x * x + y * y + z * z for x, y, z in span]
+    need = 2e-8 + 1e-13 * math.sqrt(sum(norms2))
+    top = max(range(len(span)), key=norms2.__getitem__)
+    ux, uy, uz = span[top]
+    for j, (wx, wy, wz) in enumerate(span):
+        if j == top:
+            continue
+        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        if cx * cx + cy * cy + cz * cz > need * need * (norms2[top] + norms2[j]):
+            return True
+    return False
 
 
 @dataclass(frozen=True)
@@ -481,10 +612,19 @@ class ImpulseSet:
         b_vec = b_vec / norms
         rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1))
         a_mat, b_vec = rows[:, :d], rows[:, d]
-        lineality, complement = lineality_split(a_mat)
-        if lineality.shape[1]:
-            return cls._with_lineality(a_mat, b_vec, lineality, complement, cost)
-        vertices = enumerate_vertices(a_mat, b_vec)
+        k = len(a_mat)
+        subsets = _subset_dets(a_mat) if k >= d else None
+        # Pointed when A has rank d (lineality_split: sigma_d > 1e-9 sigma_1).  For unit
+        # rows sigma_1(A) <= sqrt(k) and sigma_d(A) >= sigma_min(A_S) >= |det A_S| /
+        # d^((d-1)/2) for any d rows S, so a large subset determinant decides it without
+        # the singular values (with a factor 2 margin; see _sigma_bounds).
+        if subsets is None or not (np.abs(subsets[2]).max()
+                                   > 2e-9 * math.sqrt(k) * d ** (0.5 * (d - 1))):
+            lineality, complement = lineality_split(a_mat)
+            if lineality.shape[1]:
+                return cls._with_lineality(a_mat, b_vec, lineality, complement, cost)
+        vertices = (np.zeros((0, d)) if subsets is None
+                    else _solve_vertices(a_mat, b_vec, *subsets))
         rays = extreme_rays(a_mat)
         if len(vertices) == 0:
             # Pointed, so empty (up to rounding: an LP decides).
@@ -563,9 +703,14 @@ class ImpulseSet:
         d = apex.shape[0]
         normals = None
         if gens.shape == (d, d):
-            # Simplicial cone: p = apex + G^T w, w >= 0  <=>  G^-T (p - apex) >= 0.
-            sv = np.linalg.svd(gens, compute_uv=False)
-            if sv[-1] > 1e-9 * sv[0]:
+            # Simplicial cone: p = apex + G^T w, w >= 0  <=>  G^-T (p - apex) >= 0,
+            # when sigma_min(G) > 1e-9 sigma_max(G) (singular values only when undecided).
+            low, high = _sigma_bounds(gens.tolist())
+            regular = low > 2e-9 * high
+            if not regular:
+                sv = np.linalg.svd(gens, compute_uv=False)
+                regular = sv[-1] > 1e-9 * sv[0]
+            if regular:
                 normals = _unit_rows(np.linalg.inv(gens.T))
         if normals is None:
             normals = cone_facets(gens)
