@@ -51,7 +51,7 @@ def _det_small(rows: list) -> float:
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
-def _sigma_bounds(rows: list) -> Tuple[float, float]:
+def singular_value_bounds(rows: list) -> Tuple[float, float]:
     r"""
     Return a lower bound of the least and an upper bound of the largest singular value.
 
@@ -258,8 +258,8 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     gens = _unit_rows(np.asarray(generators, dtype=float))
     d = gens.shape[1]
     # numpy.linalg.matrix_rank(gens, tol=1e-9) >= d, without its overhead: sigma_d(gens)
-    # >= sigma_min of its first d rows (a row subset), bounded below by _sigma_bounds.
-    if (len(gens) < d or not _sigma_bounds(gens[:d].tolist())[0] > 2e-9) and np.count_nonzero(
+    # >= sigma_min of its first d rows (a row subset), bounded below by singular_value_bounds.
+    if (len(gens) < d or not singular_value_bounds(gens[:d].tolist())[0] > 2e-9) and np.count_nonzero(
             np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
@@ -617,7 +617,7 @@ class ImpulseSet:
         # Pointed when A has rank d (lineality_split: sigma_d > 1e-9 sigma_1).  For unit
         # rows sigma_1(A) <= sqrt(k) and sigma_d(A) >= sigma_min(A_S) >= |det A_S| /
         # d^((d-1)/2) for any d rows S, so a large subset determinant decides it without
-        # the singular values (with a factor 2 margin; see _sigma_bounds).
+        # the singular values (with a factor 2 margin; see singular_value_bounds).
         if subsets is None or not (np.abs(subsets[2]).max()
                                    > 2e-9 * math.sqrt(k) * d ** (0.5 * (d - 1))):
             lineality, complement = lineality_split(a_mat)
@@ -705,7 +705,7 @@ class ImpulseSet:
         if gens.shape == (d, d):
             # Simplicial cone: p = apex + G^T w, w >= 0  <=>  G^-T (p - apex) >= 0,
             # when sigma_min(G) > 1e-9 sigma_max(G) (singular values only when undecided).
-            low, high = _sigma_bounds(gens.tolist())
+            low, high = singular_value_bounds(gens.tolist())
             regular = low > 2e-9 * high
             if not regular:
                 sv = np.linalg.svd(gens, compute_uv=False)

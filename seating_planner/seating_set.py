@@ -54,7 +54,7 @@ from scipy.optimize import nnls
 
 from seating_planner.errors import DegenerateFixtureError, SolverError
 from seating_planner.model import build_model, contact_jacobians, DiscreteModel, Problem
-from seating_planner.polyhedra import ImpulseSet
+from seating_planner.polyhedra import ImpulseSet, singular_value_bounds
 
 #: Tangential speeds below this (relative to the end-of-step speed scale) count
 #: as "not sliding" (v_t = 0).
@@ -176,6 +176,10 @@ def check_fixture(w_n: np.ndarray, kind: str = 'W_n') -> None:
         Name used in the message.
 
     """
+    # The singular values decide only when the bounds of a determinant do not.
+    low, high = singular_value_bounds(w_n.tolist())
+    if low > 2.0 * CONDITION_TOL * high:
+        return
     sv = np.linalg.svd(w_n, compute_uv=False)
     if sv[-1] <= CONDITION_TOL * max(sv[0], 1e-300):
         detail = ('parallel normals' if w_n.shape[0] == 2 else
@@ -186,24 +190,13 @@ def check_fixture(w_n: np.ndarray, kind: str = 'W_n') -> None:
 
 
 def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
-    nc = model.n_contacts
-    idx, labels = [], []
-    for i in range(nc):
-        positive = signs[i] > 0
-        idx.append(nc + 2 * i + (0 if positive else 1))
-        labels.append(f'rho_f({i + 1})_{1 if positive else 2}')
-    for i in range(nc):
-        idx.append(4 * nc + i)
-        labels.append(f'p_n({i + 1})')
-    for i in range(nc):
-        positive = signs[i] > 0
-        idx.append(5 * nc + 2 * i + (1 if positive else 0))
-        labels.append(f'p_f({i + 1})_{2 if positive else 1}')
-    for i in range(nc):
-        idx.append(7 * nc + i)
-        labels.append(f's({i + 1})')
-    full = np.hstack([np.eye(4 * nc), -model.B])
-    k_mat = full[:, idx]
+    identity_cols, b_cols, labels = _paper_columns(tuple(signs.tolist()))
+    # The columns idx of [I  -B]: unit vectors for the inactive rho_f, columns of -B
+    # for p_n, the active p_f and s.
+    n = 4 * model.n_contacts
+    k_mat = np.empty((n, n))
+    k_mat[:, :len(identity_cols)] = np.eye(n)[:, identity_cols]
+    k_mat[:, len(identity_cols):] = -model.B[:, b_cols]
     try:
         kinv_p = np.linalg.solve(k_mat, model.P)
         minus_kinv_a = -np.linalg.solve(k_mat, model.a)
@@ -211,7 +204,37 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
         raise DegenerateFixtureError('the reduced matrix K of eq (21) is singular') from exc
     for arr in (k_mat, kinv_p, minus_kinv_a):
         arr.setflags(write=False)
-    return PaperForm(K=k_mat, rows=tuple(labels), KinvP=kinv_p, minus_Kinv_a=minus_kinv_a)
+    return PaperForm(K=k_mat, rows=labels, KinvP=kinv_p, minus_Kinv_a=minus_kinv_a)
+
+
+@functools.lru_cache(maxsize=256)
+def _paper_columns(signs: Tuple[int, ...]) -> Tuple[np.ndarray, np.ndarray, Tuple[str, ...]]:
+    """
+    Return the columns of K in :math:`[I\;-B]` (of I, then of B) and the labels of y.
+
+    Eq (21) keeps, for contact i sliding along +t (sign +1), :math:`(\rho_{if})_1` and
+    :math:`(p_{if})_2`, otherwise :math:`(\rho_{if})_2` and :math:`(p_{if})_1`, with all
+    the :math:`p_n` and s; columns of B are counted from its first (:math:`p_n`).
+    They depend on the sliding signs only.
+    """
+    nc = len(signs)
+    identity_cols, b_cols, labels = [], [], []
+    for i, sign in enumerate(signs):
+        identity_cols.append(nc + 2 * i + (0 if sign > 0 else 1))
+        labels.append(f'rho_f({i + 1})_{1 if sign > 0 else 2}')
+    for i in range(nc):
+        b_cols.append(i)
+        labels.append(f'p_n({i + 1})')
+    for i, sign in enumerate(signs):
+        b_cols.append(nc + 2 * i + (1 if sign > 0 else 0))
+        labels.append(f'p_f({i + 1})_{2 if sign > 0 else 1}')
+    for i in range(nc):
+        b_cols.append(3 * nc + i)
+        labels.append(f's({i + 1})')
+    identity_cols, b_cols = np.array(identity_cols), np.array(b_cols)
+    for arr in (identity_cols, b_cols):
+        arr.setflags(write=False)
+    return identity_cols, b_cols, tuple(labels)
 
 
 def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet,
@@ -221,11 +244,11 @@ def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet,
 
     The third value says whether the seated fixture is in force closure.
     """
-    seated_points = np.array([c.seated_point for c in problem.contacts], dtype=float)
-    normals = np.array([c.normal for c in problem.contacts], dtype=float)
+    # The bytes of the stacked (n_c, 2) float arrays (validated float vectors).
+    seated_points = b''.join([c.seated_point.tobytes() for c in problem.contacts])
+    normals = b''.join([c.normal.tobytes() for c in problem.contacts])
     conservative, frictional_cone = _stability_cones(
-        seated_points.tobytes(), normals.tobytes(), np.asarray(model.mu, dtype=float).tobytes(),
-        model.dof)
+        seated_points, normals, np.asarray(model.mu, dtype=float).tobytes(), model.dof)
     cost = model.M_inv
     closure = frictional_cone.whole_space
     if not frictional:
@@ -292,22 +315,23 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
     check_fixture(w_n)
     nu_plus = -np.linalg.solve(w_n.T, model.psi) / h
     v_t = w_t.T @ nu_plus
-    scale = SLIDING_TOL * (1.0 + float(np.max(np.abs(model.psi))) / h)
-    signs = np.where(v_t > scale, 1, np.where(v_t < -scale, -1, 0))
+    scale = SLIDING_TOL * (1.0 + float(np.abs(model.psi).max()) / h)
+    sign_list = [1 if v > scale else (-1 if v < -scale else 0) for v in v_t.tolist()]
+    signs = np.array(sign_list)
     apex = model.M @ (nu_plus - model.nu)
-    gens, labels = [], []
-    for i in range(model.n_contacts):
-        mu = model.mu[i]
-        if signs[i] != 0 or mu == 0.0:
-            edge = -int(signs[i]) if mu > 0.0 else 0
-            gens.append(-(w_n[:, i] + edge * mu * w_t[:, i]))
-            labels.append((i, edge))
+    # Generator g = -(W_n,i + edge mu_i W_t,i) for each (contact i, friction edge).
+    labels = []
+    mu_list = model.mu.tolist()
+    for i, (sign, mu) in enumerate(zip(sign_list, mu_list)):
+        if sign != 0 or mu == 0.0:
+            labels.append((i, -sign if mu > 0.0 else 0))
         else:
-            for edge in (1, -1):
-                gens.append(-(w_n[:, i] + edge * mu * w_t[:, i]))
-                labels.append((i, edge))
+            labels += [(i, 1), (i, -1)]
+    cols = [i for i, _ in labels]
+    coef = np.array([edge * mu_list[i] for i, edge in labels])
+    gens = -(w_n.T[cols] + coef[:, None] * w_t.T[cols])
     try:
-        seating = ImpulseSet.translated_cone(apex, np.array(gens))
+        seating = ImpulseSet.translated_cone(apex, gens)
     except DegenerateFixtureError as exc:
         raise DegenerateFixtureError(
             f'the seating cone is degenerate: {exc.message} (friction makes the contact '
@@ -434,43 +458,43 @@ class MinEffortSolver:
             raise SolverError('the impulse set is empty: no least-effort impulse')
         a_mat = np.asarray(impulse_set.A, dtype=float)
         b_vec = np.asarray(impulse_set.b, dtype=float)
-        m_inv = np.diag(1.0 / np.diag(mass_matrix))
+        inv_mass = 1.0 / np.asarray(mass_matrix, dtype=float).diagonal()
+        m_inv = np.diag(inv_mass)
         if not len(b_vec):
             x = np.zeros(a_mat.shape[1])
             x.setflags(write=False)
             return MinEffortResult(impulse=x, cost=0.0, status='solved (no constraint)',
                                    iterations=0, residual=0.0, warm_started=False,
                                    solve_time=time.perf_counter() - start)
-        upper = np.full(len(b_vec), np.inf)
-        key = (a_mat.shape, tuple(np.diag(m_inv)))
+        key = (a_mat.shape, tuple(inv_mass.tolist()))
         warm = self._solver is not None and self._shape == key
         if warm:
             # The facet normals depend on the contact points and normals only, not on
             # the gaps: when just the gaps change (a part translated along its contact
-            # normals, or a problem with given contacts), only the bounds change and
-            # OSQP keeps its factorisation.
-            if np.array_equal(a_mat, self._a):
-                self._solver.update(l=b_vec, u=upper)
+            # normals, or a problem with given contacts), only the lower bounds change
+            # (the upper ones stay +inf) and OSQP keeps its factorisation.
+            if (a_mat == self._a).all():
+                self._solver.update(l=b_vec)
             else:
-                self._solver.update(Ax=a_mat.ravel(order='F'), l=b_vec, u=upper)
+                self._solver.update(Ax=a_mat.ravel(order='F'), l=b_vec)
             self._solver.warm_start(x=self._x, y=self._y)
         else:
             self._solver = osqp.OSQP()
             self._solver.setup(P=sparse.csc_matrix(2.0 * m_inv), q=np.zeros(a_mat.shape[1]),
-                               A=_dense_csc(a_mat), l=b_vec, u=upper, eps_abs=self._eps,
-                               eps_rel=self._eps, polishing=True, max_iter=self._max_iter,
-                               verbose=False, warm_starting=True)
+                               A=_dense_csc(a_mat), l=b_vec, u=np.full(len(b_vec), np.inf),
+                               eps_abs=self._eps, eps_rel=self._eps, polishing=True,
+                               max_iter=self._max_iter, verbose=False, warm_starting=True)
             self._shape = key
         self._a = a_mat.copy()
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         x = np.array(res.x, dtype=float)
-        tolerance = 1e-7 * (1.0 + float(np.max(np.abs(b_vec), initial=0.0)))
+        tolerance = 1e-7 * (1.0 + float(np.abs(b_vec).max(initial=0.0)))
         problem = ''
-        if status != 'solved' or not np.all(np.isfinite(x)):
+        if status != 'solved' or not np.isfinite(x).all():
             problem = f'OSQP did not solve the least-effort problem: {status}'
         else:
-            residual = float(max(0.0, np.max(b_vec - a_mat @ x, initial=0.0)))
+            residual = max(0.0, float((b_vec - a_mat @ x).max(initial=0.0)))
             if residual > tolerance:
                 problem = f'OSQP answer violates the constraints by {residual:.3g}'
         if problem:
