@@ -259,8 +259,8 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
     d = gens.shape[1]
     # numpy.linalg.matrix_rank(gens, tol=1e-9) >= d, without its overhead: sigma_d(gens)
     # >= sigma_min of its first d rows (a row subset), bounded below by singular_value_bounds.
-    if (len(gens) < d or not singular_value_bounds(gens[:d].tolist())[0] > 2e-9) and np.count_nonzero(
-            np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
+    surely = len(gens) >= d and singular_value_bounds(gens[:d].tolist())[0] > 2e-9
+    if not surely and np.count_nonzero(np.linalg.svd(gens, compute_uv=False) > 1e-9) < d:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
     normals = _supporting(_subset_normals(gens), gens)

@@ -209,12 +209,12 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
 
 @functools.lru_cache(maxsize=256)
 def _paper_columns(signs: Tuple[int, ...]) -> Tuple[np.ndarray, np.ndarray, Tuple[str, ...]]:
-    """
+    r"""
     Return the columns of K in :math:`[I\;-B]` (of I, then of B) and the labels of y.
 
     Eq (21) keeps, for contact i sliding along +t (sign +1), :math:`(\rho_{if})_1` and
     :math:`(p_{if})_2`, otherwise :math:`(\rho_{if})_2` and :math:`(p_{if})_1`, with all
-    the :math:`p_n` and s; columns of B are counted from its first (:math:`p_n`).
+    the :math:`p_n` and s; the columns of B are counted from its first.
     They depend on the sliding signs only.
     """
     nc = len(signs)
