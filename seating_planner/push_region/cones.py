@@ -86,13 +86,17 @@ def target_cone(target: ImpulseSet) -> TargetCone:
     if target.dim != 3:
         raise InvalidInputError(f'the target set must be 3-dimensional (fx, fy, moment), '
                                 f'got dimension {target.dim}', field='target')
-    scale = 1.0 + float(np.max(np.abs(target.b), initial=0.0))
-    if float(target.margin(np.zeros(3))) > 1e-9 * scale:
+    b_vec = target.b
+    scale = 1.0 + float(np.abs(b_vec).max(initial=0.0))
+    # target.margin(0) = min_i (0 - b_i) (+inf without rows): the origin is inside S.
+    if -float(b_vec.max(initial=-np.inf)) > 1e-9 * scale:
         return TargetCone(False, True, none, none, np.zeros((3, 0)), none)
-    verts = np.asarray(target.vertices, dtype=float).reshape(-1, 3)
-    big = np.linalg.norm(verts, axis=1) > 1e-12 * scale
-    gens = _unit(np.vstack([verts[big], np.asarray(target.generators, float).reshape(-1, 3)]))
-    gens = gens[np.linalg.norm(gens, axis=1) > 0]
+    # Unit generators: the vertices of norm above 1e-12 scale, then the rays (nonzero).
+    rows = np.concatenate([target.vertices, target.generators])
+    norms = np.sqrt(np.add.reduce(rows * rows, axis=1))      # numpy.linalg.norm(rows, axis=1)
+    keep = (norms > 0.0) & (norms < np.inf)
+    keep[:len(target.vertices)] &= norms[:len(target.vertices)] > 1e-12 * scale
+    gens = rows[keep] / norms[keep, None]
     try:
         facets = cone_facets(gens)
     except DegenerateFixtureError:
@@ -102,15 +106,25 @@ def target_cone(target: ImpulseSet) -> TargetCone:
         pairs = pairs[np.linalg.norm(pairs, axis=1) > 0]
         facets = np.vstack([pairs, -pairs])
         facets = facets[np.all(facets @ gens.T >= -_DOT_TOL, axis=1)]
-    zero = np.zeros(len(gens))
-    sx, sy, sz = gens.T
-    # Row k of the map of s: the k-th component of c contributes to c x s.
-    maps = np.stack([np.stack([zero, -sz, sy], axis=1),
-                     np.stack([sz, zero, -sx], axis=1),
-                     np.stack([-sy, sx, zero], axis=1)])          # (3, g, 3)
-    positive = target.b > 1e-9 * scale
-    return TargetCone(False, False, gens, facets, maps.reshape(3, 3 * len(gens)),
-                      np.asarray(target.A, dtype=float)[positive])
+    return TargetCone(False, False, gens, facets, _cross_maps(gens),
+                      np.asarray(target.A, dtype=float)[b_vec > 1e-9 * scale])
+
+
+#: Row k of the map of s (k-th component of c in c x s), as columns of [0, s, -s]:
+#: (0, -s_z, s_y), (s_z, 0, -s_x), (-s_y, s_x, 0).
+_CROSS_COLUMNS = np.array([[0, 6, 2], [3, 0, 4], [5, 1, 0]])
+
+
+def _cross_maps(gens: np.ndarray) -> np.ndarray:
+    r"""
+    Return the ``(3, 3 g)`` matrix X with :math:`c\,X = (c \times s_1, \dots, c \times s_g)`.
+
+    Columns 3 j to 3 j + 2 are the map of :math:`s_j`, whose row k is what the
+    k-th component of c contributes to :math:`c \times s_j`; gathered from the
+    columns of :math:`[0, s, -s]`.
+    """
+    signed = np.concatenate([np.zeros((len(gens), 1)), gens, -gens], axis=1)    # (g, 7)
+    return signed[:, _CROSS_COLUMNS].transpose(1, 0, 2).reshape(3, 3 * len(gens))
 
 
 _PAIR_I, _PAIR_J = np.triu_indices(4, 1)
