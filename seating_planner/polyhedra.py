@@ -92,7 +92,7 @@ def _dedupe_rows(rows: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     Return the rows of ``rows`` without near-duplicates, keeping first occurrences.
 
     Row i is dropped when some earlier row j (kept or not) has
-    :math:`\max_c |r_{ic} - r_{jc}| \le tol \max(1, \max_c |r_{ic}|)`.  A few
+    :math:`\max_c |r_{ic} - r_{jc}| \le tol \max(1, \max_c |r_{jc}|)`.  A few
     rows (the usual case) are compared in Python floats (:func:`_first_rows`),
     more with one broadcast; both make the same comparisons of the same values.
     """
@@ -103,18 +103,24 @@ def _dedupe_rows(rows: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     if n <= _SMALL_DEDUPE:
         keep = _first_rows(rows.tolist(), tol)
         return rows if len(keep) == n else rows[keep]
+    return rows[_first_rows_broadcast(rows, tol)]
+
+
+def _first_rows_broadcast(rows: np.ndarray, tol: float) -> np.ndarray:
+    """Return the ``(n,)`` bool mask of the rows (``n >= 2``) kept by :func:`_dedupe_rows`."""
     scale = np.maximum.reduce(np.abs(rows), axis=1, initial=1.0)    # max(1, max_c |r_c|)
     gap = np.maximum.reduce(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2)
-    close = (gap <= tol * scale) & _strict_lower(n)       # (i, j): row i near an earlier j
-    return rows[~np.logical_or.reduce(close, axis=1)]
+    close = (gap <= tol * scale) & _strict_lower(len(rows))  # (i, j): row i near an earlier j
+    return ~np.logical_or.reduce(close, axis=1)
 
 
 def _first_rows(rows: list, tol: float) -> list:
-    """Return the indices of the rows (lists of floats) not near an earlier one (see above)."""
+    """Return the indices of the rows (lists of floats) that :func:`_dedupe_rows` keeps."""
+    limits = [tol * max(1.0, max(map(abs, row))) for row in rows]
     keep = []
     for i, row in enumerate(rows):
-        limit = tol * max(1.0, max(map(abs, row)))
         for j in range(i):
+            limit = limits[j]
             for x, y in zip(row, rows[j]):
                 if not abs(x - y) <= limit:
                     break
@@ -321,17 +327,38 @@ def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
 
 
 def _subset_dets(a_mat: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return the d-subsets of rows ``(C(k, d), d)``, their matrices and determinants."""
+    """Return the d-subsets of rows ``(C(k, d), d)``, their matrices and absolute determinants."""
     combos = _combos(*a_mat.shape)
     subs = a_mat[combos]
-    return combos, subs, np.linalg.det(subs)
+    return combos, subs, np.abs(np.linalg.det(subs))
+
+
+def _surely_pointed(abs_dets: np.ndarray, k: int, d: int) -> bool:
+    r"""
+    Return True when k unit rows surely have rank d in the sense of :func:`lineality_split`.
+
+    There the rank is the number of singular values above :math:`10^{-9} \sigma_1`.
+    For unit rows :math:`\sigma_1(A) \le \sqrt{k}`, and for any d rows S,
+    :math:`\sigma_d(A) \ge \sigma_{min}(A_S) \ge |\det A_S| / d^{(d-1)/2}`
+    (:func:`singular_value_bounds`), so a large subset determinant decides it
+    (with a factor 2 margin); False means undecided.
+
+    Parameters
+    ----------
+    abs_dets : numpy.ndarray
+        ``(C(k, d),)`` absolute determinants of the d-subsets (:func:`_subset_dets`).
+    k, d : int
+        Number of rows and dimension.
+
+    """
+    return bool(abs_dets.max() > 2e-9 * math.sqrt(k) * d ** (0.5 * (d - 1)))
 
 
 def _solve_vertices(a_mat: np.ndarray, b_vec: np.ndarray, combos: np.ndarray,
-                    subs: np.ndarray, dets: np.ndarray) -> np.ndarray:
+                    subs: np.ndarray, abs_dets: np.ndarray) -> np.ndarray:
     """Return the vertices of :func:`enumerate_vertices` from :func:`_subset_dets`."""
     d = a_mat.shape[1]
-    regular = np.abs(dets) >= 1e-10
+    regular = abs_dets >= 1e-10
     if regular.all():
         rhs = b_vec[combos]
     elif regular.any():
@@ -603,7 +630,7 @@ class ImpulseSet:
         b_vec = np.asarray(b_vec, dtype=float)
         d = a_mat.shape[1]
         norms = _row_norms(a_mat)
-        zero = norms <= TOL * max(1.0, float(np.maximum.reduce(norms, initial=0.0)))
+        zero = norms <= TOL * max(1.0, float(norms.max(initial=0.0)))
         if zero.any():
             if (b_vec[zero] > TOL).any():
                 return cls._empty(d)
@@ -614,12 +641,7 @@ class ImpulseSet:
         a_mat, b_vec = rows[:, :d], rows[:, d]
         k = len(a_mat)
         subsets = _subset_dets(a_mat) if k >= d else None
-        # Pointed when A has rank d (lineality_split: sigma_d > 1e-9 sigma_1).  For unit
-        # rows sigma_1(A) <= sqrt(k) and sigma_d(A) >= sigma_min(A_S) >= |det A_S| /
-        # d^((d-1)/2) for any d rows S, so a large subset determinant decides it without
-        # the singular values (with a factor 2 margin; see singular_value_bounds).
-        if subsets is None or not (np.abs(subsets[2]).max()
-                                   > 2e-9 * math.sqrt(k) * d ** (0.5 * (d - 1))):
+        if subsets is None or not _surely_pointed(subsets[2], k, d):
             lineality, complement = lineality_split(a_mat)
             if lineality.shape[1]:
                 return cls._with_lineality(a_mat, b_vec, lineality, complement, cost)
@@ -730,7 +752,7 @@ class ImpulseSet:
         """Intersection of two sets (H-representations stacked, then cleaned)."""
         if self.empty or other.empty:
             return self._empty(self.dim)
-        return ImpulseSet.from_h(np.vstack([self.A, other.A]),
+        return ImpulseSet.from_h(np.concatenate([self.A, other.A]),
                                  np.concatenate([self.b, other.b]), cost=cost)
 
     def to_dict(self) -> dict:

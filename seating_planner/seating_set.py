@@ -190,13 +190,13 @@ def check_fixture(w_n: np.ndarray, kind: str = 'W_n') -> None:
 
 
 def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
-    identity_cols, b_cols, labels = _paper_columns(tuple(signs.tolist()))
-    # The columns idx of [I  -B]: unit vectors for the inactive rho_f, columns of -B
-    # for p_n, the active p_f and s.
-    n = 4 * model.n_contacts
+    units, b_cols, labels = _paper_columns(tuple(signs.tolist()))
+    # The columns of [I  -B] that remain: unit vectors for the inactive rho_f, columns
+    # of -B for p_n, the active p_f and s.
+    n, nc = units.shape
     k_mat = np.empty((n, n))
-    k_mat[:, :len(identity_cols)] = np.eye(n)[:, identity_cols]
-    k_mat[:, len(identity_cols):] = -model.B[:, b_cols]
+    k_mat[:, :nc] = units
+    k_mat[:, nc:] = -model.B[:, b_cols]
     try:
         kinv_p = np.linalg.solve(k_mat, model.P)
         minus_kinv_a = -np.linalg.solve(k_mat, model.a)
@@ -210,7 +210,7 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
 @functools.lru_cache(maxsize=256)
 def _paper_columns(signs: Tuple[int, ...]) -> Tuple[np.ndarray, np.ndarray, Tuple[str, ...]]:
     r"""
-    Return the columns of K in :math:`[I\;-B]` (of I, then of B) and the labels of y.
+    Return the columns of K in :math:`[I\;-B]` (those of I, indices of B) and the labels of y.
 
     Eq (21) keeps, for contact i sliding along +t (sign +1), :math:`(\rho_{if})_1` and
     :math:`(p_{if})_2`, otherwise :math:`(\rho_{if})_2` and :math:`(p_{if})_1`, with all
@@ -231,10 +231,10 @@ def _paper_columns(signs: Tuple[int, ...]) -> Tuple[np.ndarray, np.ndarray, Tupl
     for i in range(nc):
         b_cols.append(3 * nc + i)
         labels.append(f's({i + 1})')
-    identity_cols, b_cols = np.array(identity_cols), np.array(b_cols)
-    for arr in (identity_cols, b_cols):
+    units, b_cols = np.eye(4 * nc)[:, identity_cols], np.array(b_cols)
+    for arr in (units, b_cols):
         arr.setflags(write=False)
-    return identity_cols, b_cols, tuple(labels)
+    return units, b_cols, tuple(labels)
 
 
 def _stable_sets(problem: Problem, model: DiscreteModel, seating: ImpulseSet,
