@@ -635,9 +635,8 @@ class ImpulseSet:
             if (b_vec[zero] > TOL).any():
                 return cls._empty(d)
             a_mat, b_vec, norms = a_mat[~zero], b_vec[~zero], norms[~zero]
-        a_mat = a_mat / norms[:, None]
-        b_vec = b_vec / norms
-        rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1))
+        # [A / |A_i|, b / |A_i|] in one division.
+        rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1) / norms[:, None])
         a_mat, b_vec = rows[:, :d], rows[:, d]
         k = len(a_mat)
         subsets = _subset_dets(a_mat) if k >= d else None

@@ -339,7 +339,7 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
     stable = stable_frictional = closure = None
     if stability:
         stable, stable_frictional, closure = _stable_sets(problem, model, seating, frictional)
-    if np.all(signs != 0):
+    if 0 not in sign_list:
         paper = _paper_form(model, signs)
         reason = ''
     else:
