@@ -60,7 +60,7 @@ import numpy as np
 import numpy.typing as npt
 
 from seating_planner.errors import InvalidInputError
-from seating_planner.geometry import Boundary, cross2, pose_matrix
+from seating_planner.geometry import Boundary, pose_matrix
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
     ArcLengthTable, PushRegionResult, target_cone, TargetCone)
@@ -90,6 +90,17 @@ MAGNITUDE_FLOOR = 1e-3
 
 #: What numpy.nan_to_num puts for -inf.
 _NEG_FINITE = -np.finfo(float).max
+
+
+def _read_only_nan(n: int) -> np.ndarray:
+    out = np.full(n, math.nan)
+    out.setflags(write=False)
+    return out
+
+
+#: The unset ``force`` and ``simulated_impulse`` of a push point: one read-only NaN vector
+#: shared by all points (cheaper than a new array per point; nothing can write into it).
+_NAN2, _NAN3 = _read_only_nan(2), _read_only_nan(3)
 
 
 @dataclass(frozen=True)
@@ -175,9 +186,9 @@ class PushPoint:
     certain_min_impulse: float = math.nan
     certain_max_impulse: float = math.nan
     simulated: str = 'unchecked'
-    simulated_impulse: np.ndarray = field(default_factory=lambda: np.full(3, math.nan))
+    simulated_impulse: np.ndarray = field(default_factory=lambda: _NAN3)
     execution: str = 'hold'
-    force: np.ndarray = field(default_factory=lambda: np.full(2, math.nan))
+    force: np.ndarray = field(default_factory=lambda: _NAN2)
     hold_time: float = math.nan
     success_rate: float = math.nan
     success_lower: float = math.nan
@@ -272,12 +283,14 @@ def _runs(region: PushRegionResult, n_segments: int) -> List[_Run]:
     return runs
 
 
-def _angular_margin(r: np.ndarray, normal: np.ndarray, target: ImpulseSet,
-                    cone: TargetCone) -> np.ndarray:
+def _ray_test(r: np.ndarray, normal: np.ndarray, w: np.ndarray, target: ImpulseSet,
+              cone: TargetCone) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""
-    Largest :math:`\delta \le \pi/2` with every direction within :math:`\pm\delta` passing.
+    Return the normal pushes' magnitude intervals and their angular margins.
 
-    The wrenches of the directions :math:`\hat{d}(\theta)` at a fixed point,
+    The angular margin of a point is the largest :math:`\delta \le \pi/2` with
+    every direction within :math:`\pm\delta` of the normal passing.  The wrenches
+    of the directions :math:`\hat{d}(\theta)` at a fixed point,
 
     .. math::
 
@@ -287,15 +300,68 @@ def _angular_margin(r: np.ndarray, normal: np.ndarray, target: ImpulseSet,
     :math:`f \cdot w(\theta) = \rho_f \cos(\theta - \varphi_f) \ge 0`, a half circle
     around :math:`\varphi_f`.  The margin is the smallest distance from the normal's
     angle to the end of one of these half circles, :math:`\min_f (\pi/2 -
-    |\theta_n - \varphi_f|)`, reduced by a relative 1e-6 and an absolute 1e-8 rad
-    and then confirmed by the ray test on both edges; where rounding makes that
-    fail, the margin is found by bisection with the ray test instead.
+    |\theta_n - \varphi_f|)` (:func:`_margin_bound`), confirmed by the ray test
+    on both edges; where rounding makes that fail, the margin is found by
+    bisection with the ray test instead.  The normal wrenches ``w`` and both
+    edge wrenches of every point go through one
+    :meth:`~seating_planner.polyhedra.ImpulseSet.ray_intervals` call.
+
+    Parameters
+    ----------
+    r, normal : numpy.ndarray
+        ``(k, 2)`` points (from the centre of mass) and unit inward normals.
+    w : numpy.ndarray
+        ``(k, 3)`` their normal wrenches :math:`(\hat{n}, r \times \hat{n})`.
+    target : ImpulseSet
+        The target set S.
+    cone : TargetCone
+        ``push_region.target_cone(target)``.
+
+    Returns
+    -------
+    t_min, t_max : numpy.ndarray
+        ``(k,)`` ``target.ray_intervals(w)``.
+    delta : numpy.ndarray
+        ``(k,)`` angular margins [rad].
+
     """
     k = len(r)
-    if cone.whole:
-        return np.full(k, 0.5 * np.pi)
-    if cone.empty or len(cone.facets) == 0:
-        return np.zeros(k)
+    if cone.whole or cone.empty or len(cone.facets) == 0:
+        t_min, t_max = target.ray_intervals(w)
+        return t_min, t_max, np.full(k, 0.5 * np.pi if cone.whole else 0.0)
+    delta = _margin_bound(r, normal, cone)
+    rays = np.empty((k, 3, 3))          # the normal, then the edges at -delta and +delta
+    rays[:, 0] = w
+    _edge_rays(r, normal, delta, out=rays[:, 1:])
+    # One (3k, 3) product instead of a (k, 3) and a (k, 2, 3) one: each entry is the same
+    # three-term dot product (bit-equal with numpy's BLAS products for k >= 2; k is a
+    # multiple of GRID_POINTS here).
+    lo, hi = target.ray_intervals(rays.reshape(3 * k, 3))
+    lo, hi = lo.reshape(k, 3), hi.reshape(k, 3)
+    ok = (lo[:, 1] <= hi[:, 1]) & (lo[:, 2] <= hi[:, 2])
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        low = np.zeros(len(bad))
+        high = delta[bad]
+        for _ in range(40):
+            mid = 0.5 * (low + high)
+            good = _edges_pass(r[bad], normal[bad], mid, target)
+            low = np.where(good, mid, low)
+            high = np.where(good, high, mid)
+        delta[bad] = low
+    return lo[:, 0], hi[:, 0], delta
+
+
+def _margin_bound(r: np.ndarray, normal: np.ndarray, cone: TargetCone) -> np.ndarray:
+    r"""
+    Return the facet bound of the angular margins, ``(k,)`` (see :func:`_ray_test`).
+
+    :math:`\min_f (\pi/2 - |\theta_n - \varphi_f|)` over the facets with
+    :math:`\rho_f > 10^{-12}`, reduced by a relative 1e-6 and an absolute 1e-8
+    rad (so that the ray test's own 1e-9 tolerance cannot reject it) and clipped
+    to :math:`[0, \pi/2]`.
+    """
+    k = len(r)
     theta_n = np.arctan2(normal[:, 1], normal[:, 0])
     # The two bases of every point, (1, 0, -r_y) and (0, 1, r_x), in one matrix product.
     base = np.zeros((2, k, 3))
@@ -308,31 +374,23 @@ def _angular_margin(r: np.ndarray, normal: np.ndarray, target: ImpulseSet,
     phi = np.arctan2(b, a)
     dist = np.abs(np.mod(theta_n[:, None] - phi + np.pi, 2.0 * np.pi) - np.pi)
     bound = np.where(rho > 1e-12, 0.5 * np.pi - dist, 0.5 * np.pi)
-    # Shrunk slightly, so that the ray test's own 1e-9 tolerance cannot reject it.
-    delta = np.clip(np.minimum.reduce(bound, axis=1) * (1.0 - 1e-6) - 1e-8, 0.0, 0.5 * np.pi)
-    ok = _edges_pass(r, normal, delta, target)
-    if not ok.all():
-        bad = np.flatnonzero(~ok)
-        lo = np.zeros(len(bad))
-        hi = delta[bad]
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            good = _edges_pass(r[bad], normal[bad], mid, target)
-            lo = np.where(good, mid, lo)
-            hi = np.where(good, hi, mid)
-        delta[bad] = lo
-    return delta
+    # As numpy.clip(..., 0, pi / 2).
+    return np.minimum(np.maximum(bound.min(axis=1) * (1.0 - 1e-6) - 1e-8, 0.0), 0.5 * np.pi)
 
 
-def _edge_rays(r: np.ndarray, normal: np.ndarray, delta: np.ndarray) -> np.ndarray:
+def _edge_rays(r: np.ndarray, normal: np.ndarray, delta: np.ndarray,
+               out: Optional[np.ndarray] = None) -> np.ndarray:
     r"""Wrench rays of the directions at :math:`\pm\delta` from the normals, ``(k, 2, 3)``."""
     c, s = np.cos(delta), np.sin(delta)
     nx, ny = normal[:, 0], normal[:, 1]
-    out = np.empty((len(delta), 2, 3))
-    out[:, 0, 0] = c * nx + s * ny
-    out[:, 0, 1] = -s * nx + c * ny
-    out[:, 1, 0] = c * nx - s * ny
-    out[:, 1, 1] = s * nx + c * ny
+    cnx, cny, snx, sny = c * nx, c * ny, s * nx, s * ny
+    if out is None:
+        out = np.empty((len(delta), 2, 3))
+    # (c nx + s ny, -s nx + c ny) and (c nx - s ny, s nx + c ny).
+    np.add(cnx, sny, out=out[:, 0, 0])
+    np.subtract(cny, snx, out=out[:, 0, 1])
+    np.subtract(cnx, sny, out=out[:, 1, 0])
+    np.add(snx, cny, out=out[:, 1, 1])
     # r x d, as geometry.cross2: r_x d_y - r_y d_x.
     out[:, :, 2] = r[:, None, 0] * out[:, :, 1] - r[:, None, 1] * out[:, :, 0]
     return out
@@ -412,8 +470,9 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     Returns
     -------
     tuple or None
-        ``(run_id, seg, tau, ell, run_lengths, pos_tol, r, normal)``, read-only
-        (``r`` and ``normal`` ``(m, 2)`` in the part frame), or None without runs.
+        ``(run_id, seg, tau, ell, run_lengths, pos_tol, r, normal, finite)``,
+        read-only (``r`` and ``normal`` ``(m, 2)`` in the part frame; ``finite``
+        whether the normal is, which a rotation keeps), or None without runs.
 
     """
     runs = _runs(_Partition(pieces), boundary.n_segments)
@@ -431,7 +490,8 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
                        2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
     r_part = boundary.evaluate(seg, tau)
     n_part = boundary.inward_normal(seg, tau)
-    out = (run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part)
+    finite = np.logical_and.reduce(np.isfinite(n_part), axis=1)
+    out = (run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part, finite)
     for arr in out:
         arr.setflags(write=False)
     return out
@@ -501,19 +561,17 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     found = _pose_free_candidates(boundary, region.pieces)
     if found is None:
         return ()
-    run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part = found
+    run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part, finite = found
     perimeter = ArcLengthTable.cached(boundary).perimeter
-    rot, _ = pose_matrix(pose)
+    rot, trans = pose_matrix(pose)
     r, normal = r_part @ rot.T, n_part @ rot.T          # as contact_frames
     w = np.empty((len(r), 3))
     w[:, :2] = normal
-    w[:, 2] = cross2(r, normal)
-    t_min, t_max = target.ray_intervals(w)
+    w[:, 2] = r[:, 0] * normal[:, 1] - r[:, 1] * normal[:, 0]      # as geometry.cross2
     if cone is None:
         cone = target_cone(target)
-    delta = _angular_margin(r, normal, target, cone)
-    usable = (np.logical_and.reduce(np.isfinite(normal), axis=1) & (t_min <= t_max)
-              & (delta >= math.atan(mu) - 1e-9))
+    t_min, t_max, delta = _ray_test(r, normal, w, target, cone)
+    usable = finite & (t_min <= t_max) & (delta >= math.atan(mu) - 1e-9)
     floor = np.where(t_min > 0, t_min, MAGNITUDE_FLOOR * t_max)
     half_line = np.isinf(t_max)
     with np.errstate(divide='ignore', invalid='ignore'):
@@ -521,34 +579,35 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     # numpy.nan_to_num(mag_tol, nan=0.0, posinf=np.inf) on the usable points, 0 elsewhere.
     mag_tol = np.where(usable & ~np.isnan(mag_tol), np.maximum(mag_tol, _NEG_FINITE), 0.0)
     score = np.where(usable, score_push_point(delta, mag_tol, pos_tol, perimeter), -np.inf)
-    chosen = np.array(_select(run_id, score, ell, run_lengths, int(max_points)), dtype=int)
-    if not len(chosen):
+    chosen = _select(run_id, score, ell, run_lengths, int(max_points))
+    if not chosen:
         return ()
+    chosen = np.array(chosen)
     # The recommended magnitudes: sqrt(floor t_max) for an interval, 2 t_min for a half line
     # from t_min > 0, the apex norm (or 1) over |w| for a half line from 0.
-    lo, hi = t_min[chosen], t_max[chosen]
+    lo, hi, w = t_min[chosen], t_max[chosen], w[chosen]
+    half = half_line[chosen]
     with np.errstate(invalid='ignore', over='ignore'):
-        mag = np.where(half_line[chosen], 2.0 * lo, np.sqrt(floor[chosen] * hi))
-    from_zero = np.flatnonzero(half_line[chosen] & ~(lo > 0))
+        mag = np.where(half, 2.0 * lo, np.sqrt(floor[chosen] * hi))
+    from_zero = np.flatnonzero(half & ~(lo > 0))
     if len(from_zero):
         apex = target.apex
         apex_norm = 0.0 if apex is None else float(np.linalg.norm(apex))
         for j in from_zero:
-            mag[j] = (apex_norm if apex_norm > 0 else 1.0) / float(np.linalg.norm(w[chosen[j]]))
-    impulses = mag[:, None] * w[chosen]
-    _, trans = pose_matrix(pose)
+            mag[j] = (apex_norm if apex_norm > 0 else 1.0) / float(np.linalg.norm(w[j]))
+    impulses = mag[:, None] * w
     positions = r[chosen] + trans
     directions = normal[chosen]
     for arr in (impulses, positions, directions):
         arr.setflags(write=False)
     return tuple(
-        PushPoint(position=positions[j], direction=directions[j], segment=sg, tau=ta,
-                  min_impulse=tn, max_impulse=tx, impulse=impulses[j], angular_margin=dl,
-                  magnitude_tolerance=mt, position_tolerance=pt, score=sc)
-        for j, (sg, ta, tn, tx, dl, mt, pt, sc) in enumerate(zip(
-            seg[chosen].tolist(), tau[chosen].tolist(), lo.tolist(), hi.tolist(),
-            delta[chosen].tolist(), mag_tol[chosen].tolist(), pos_tol[chosen].tolist(),
-            score[chosen].tolist())))
+        PushPoint(position=position, direction=direction, segment=sg, tau=ta, min_impulse=tn,
+                  max_impulse=tx, impulse=impulse, angular_margin=dl, magnitude_tolerance=mt,
+                  position_tolerance=pt, score=sc)
+        for position, direction, impulse, sg, ta, tn, tx, dl, mt, pt, sc in zip(
+            positions, directions, impulses, seg[chosen].tolist(), tau[chosen].tolist(),
+            lo.tolist(), hi.tolist(), delta[chosen].tolist(), mag_tol[chosen].tolist(),
+            pos_tol[chosen].tolist(), score[chosen].tolist()))
 
 
 def _select(run_id: np.ndarray, score: np.ndarray, ell: np.ndarray, run_lengths: np.ndarray,
@@ -561,13 +620,16 @@ def _select(run_id: np.ndarray, score: np.ndarray, ell: np.ndarray, run_lengths:
     scores = score.tolist()
     chosen: List[int] = []
     seen = set()
+    n_runs = len(run_lengths)
     for i in order:                                  # the best candidate of each run
         if runs[i] not in seen:
             seen.add(runs[i])
             chosen.append(i)
+            if len(chosen) == n_runs:
+                break
     chosen = chosen[:max_points]
-    separation = (np.maximum(3.0 * run_lengths / (GRID_POINTS - 1),
-                             run_lengths / (max_points + 1)) * (1.0 - 1e-9)).tolist()
+    separation = [max(3.0 * length / (GRID_POINTS - 1), length / (max_points + 1)) * (1.0 - 1e-9)
+                  for length in run_lengths.tolist()]
     taken = {runs[i]: [ells[i]] for i in chosen}
     picked = set(chosen)
     for i in order:
