@@ -62,11 +62,12 @@ def pose_from_msg(msg, field: str = 'part_pose') -> Tuple[float, float, float]:
     """
     pose = msg.pose if hasattr(msg, 'header') else msg
     p, q = pose.position, pose.orientation
-    if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
-        raise InvalidInputError(
-            f'must be finite, got ({p.x}, {p.y}, {p.z})', field=f'{field}.position')
+    x, y, z = p.x, p.y, p.z
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise InvalidInputError(f'must be finite, got ({x}, {y}, {z})', field=f'{field}.position')
     qx, qy, qz, qw = q.x, q.y, q.z, q.w
-    if not all(math.isfinite(v) for v in (qx, qy, qz, qw)):
+    if not (math.isfinite(qx) and math.isfinite(qy) and math.isfinite(qz)
+            and math.isfinite(qw)):
         raise InvalidInputError(
             f'must be finite, got ({qx}, {qy}, {qz}, {qw})', field=f'{field}.orientation')
     squared = qx * qx + qy * qy + qz * qz + qw * qw
@@ -83,7 +84,7 @@ def pose_from_msg(msg, field: str = 'part_pose') -> Tuple[float, float, float]:
             f'tilt of {tilt:.6g} rad (tolerance {PLANAR_TOLERANCE:g})',
             field=f'{field}.orientation')
     theta = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return (float(p.x), float(p.y), theta)
+    return (float(x), float(y), theta)
 
 
 def pose_to_msg(pose, msg=None) -> Pose:

@@ -124,25 +124,36 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
     seating_planner_interfaces.msg.PushPoint
 
     """
-    msg = PushPointMsg() if msg is None else msg
-    pos, direction = point.position, point.direction
+    fields = _push_point_fields(point)
+    if msg is None:
+        msg = PushPointMsg(**fields)        # each field set once, by the generated constructor
+    else:
+        for name, value in fields.items():
+            setattr(msg, name, value)
     # Field by field into the nested messages (cheaper than new Point/Vector3 objects).
-    position, vector = msg.position, msg.direction
-    position.x, position.y, position.z = float(pos[0]), float(pos[1]), 0.0
+    pos, direction, force = point.position, point.direction, point.force
+    vector = msg.position
+    vector.x, vector.y, vector.z = float(pos[0]), float(pos[1]), 0.0
+    vector = msg.direction
     vector.x, vector.y, vector.z = float(direction[0]), float(direction[1]), 0.0
-    msg.segment = int(point.segment)
-    for name in SCALAR_FIELDS:
-        setattr(msg, name, float(getattr(point, name)))
-    msg.impulse = np.asarray(point.impulse, dtype=np.float64)
-    msg.certainty = str(point.certainty)
-    force = point.force
-    msg.force.x, msg.force.y, msg.force.z = float(force[0]), float(force[1]), 0.0
-    for name in VERIFY_FIELDS:
-        setattr(msg, name, float(getattr(point, name)))
-    msg.rollouts = int(point.rollouts)
-    for name in TEXT_FIELDS:
-        setattr(msg, name, str(getattr(point, name)))
+    vector = msg.force
+    vector.x, vector.y, vector.z = float(force[0]), float(force[1]), 0.0
     return msg
+
+
+def _push_point_fields(point: Any) -> dict:
+    """Return the ``PushPoint`` message fields of a library push point but the nested ones."""
+    return dict(
+        segment=int(point.segment), tau=float(point.tau), min_impulse=float(point.min_impulse),
+        max_impulse=float(point.max_impulse), angular_margin=float(point.angular_margin),
+        magnitude_tolerance=float(point.magnitude_tolerance),
+        position_tolerance=float(point.position_tolerance), score=float(point.score),
+        impulse=np.asarray(point.impulse, dtype=np.float64), certainty=str(point.certainty),
+        certain_min_impulse=float(point.certain_min_impulse),
+        certain_max_impulse=float(point.certain_max_impulse), execution=str(point.execution),
+        hold_time=float(point.hold_time), success_rate=float(point.success_rate),
+        success_lower=float(point.success_lower), rollouts=int(point.rollouts),
+        outcome=str(point.outcome), source=str(point.source))
 
 
 def push_point_from_msg(msg: PushPointMsg) -> PushPointFields:
