@@ -50,7 +50,7 @@ the least-effort impulse; 1 when the apex is the origin).  The recommended
 impulse is that magnitude times w.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, MISSING
 import functools
 import itertools
 import math
@@ -197,6 +197,27 @@ class PushPoint:
     source: str = 'region'
 
 
+#: The defaults of the PushPoint fields that have one (the fields a ranking leaves unset).
+_POINT_DEFAULTS = {f.name: f.default if f.default is not MISSING else f.default_factory()
+                   for f in fields(PushPoint)
+                   if f.default is not MISSING or f.default_factory is not MISSING}
+
+
+def _ranked_point(**values) -> PushPoint:
+    """
+    Return ``PushPoint(**values)``, built in one step.
+
+    A frozen dataclass's ``__init__`` sets its 24 fields one at a time through
+    ``object.__setattr__``, which was most of the cost of the ten points of a
+    ranking; this fills the new instance's dictionary at once with ``values`` and
+    the defaults of the other fields.  The same object: ``PushPoint`` has no
+    ``__post_init__``, and the defaults are immutable (a test compares the two).
+    """
+    point = object.__new__(PushPoint)
+    vars(point).update(_POINT_DEFAULTS, **values)
+    return point
+
+
 def score_push_point(angular_margin: npt.ArrayLike, magnitude_tolerance: npt.ArrayLike,
                      position_tolerance: npt.ArrayLike, perimeter: float) -> np.ndarray:
     r"""
@@ -224,14 +245,24 @@ def score_push_point(angular_margin: npt.ArrayLike, magnitude_tolerance: npt.Arr
         Broadcast shape, values in [0, 1].
 
     """
+    return (_margin_terms(angular_margin, magnitude_tolerance)
+            + _position_term(position_tolerance, perimeter))
+
+
+def _margin_terms(angular_margin: npt.ArrayLike, magnitude_tolerance: npt.ArrayLike
+                  ) -> np.ndarray:
+    """Return the angular and magnitude terms of :func:`score_push_point`, their sum."""
+    # w (1 - e^{-x / x_0}) as -w expm1(x / -x_0): the same values (IEEE signs are exact).
     delta = np.maximum(np.asarray(angular_margin, dtype=float), 0.0)
     mag = np.maximum(np.asarray(magnitude_tolerance, dtype=float), 0.0)
-    pos = np.maximum(np.asarray(position_tolerance, dtype=float), 0.0)
-    ref = POSITION_REF * float(perimeter)
-    # w (1 - e^{-x / x_0}) as -w expm1(x / -x_0): the same values (IEEE signs are exact).
     return (-WEIGHTS[0] * np.expm1(delta / -ANGLE_REF)
-            + -WEIGHTS[1] * np.expm1(mag / -MAGNITUDE_REF)
-            + -WEIGHTS[2] * np.expm1(pos / -ref))
+            + -WEIGHTS[1] * np.expm1(mag / -MAGNITUDE_REF))
+
+
+def _position_term(position_tolerance: npt.ArrayLike, perimeter: float) -> np.ndarray:
+    """Return the position term of :func:`score_push_point` (pose-free: memoised per partition)."""
+    pos = np.maximum(np.asarray(position_tolerance, dtype=float), 0.0)
+    return -WEIGHTS[2] * np.expm1(pos / -(POSITION_REF * float(perimeter)))
 
 
 @dataclass
@@ -470,9 +501,10 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     Returns
     -------
     tuple or None
-        ``(run_id, seg, tau, ell, run_lengths, pos_tol, r, normal, finite)``,
-        read-only (``r`` and ``normal`` ``(m, 2)`` in the part frame; ``finite``
-        whether the normal is, which a rotation keeps), or None without runs.
+        ``(run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r, normal, finite)``,
+        read-only (``pos_term`` the position term of the score; ``r`` and ``normal``
+        ``(m, 2)`` in the part frame; ``finite`` whether the normal is, which a
+        rotation keeps), or None without runs.
 
     """
     runs = _runs(_Partition(pieces), boundary.n_segments)
@@ -491,7 +523,8 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     r_part = boundary.evaluate(seg, tau)
     n_part = boundary.inward_normal(seg, tau)
     finite = np.logical_and.reduce(np.isfinite(n_part), axis=1)
-    out = (run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part, finite)
+    pos_term = _position_term(pos_tol, table.perimeter)
+    out = (run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r_part, n_part, finite)
     for arr in out:
         arr.setflags(write=False)
     return out
@@ -561,8 +594,7 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     found = _pose_free_candidates(boundary, region.pieces)
     if found is None:
         return ()
-    run_id, seg, tau, ell, run_lengths, pos_tol, r_part, n_part, finite = found
-    perimeter = ArcLengthTable.cached(boundary).perimeter
+    run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r_part, n_part, finite = found
     rot, trans = pose_matrix(pose)
     r, normal = r_part @ rot.T, n_part @ rot.T          # as contact_frames
     w = np.empty((len(r), 3))
@@ -578,7 +610,8 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
         mag_tol = np.where(half_line, np.inf, np.log(t_max / floor))
     # numpy.nan_to_num(mag_tol, nan=0.0, posinf=np.inf) on the usable points, 0 elsewhere.
     mag_tol = np.where(usable & ~np.isnan(mag_tol), np.maximum(mag_tol, _NEG_FINITE), 0.0)
-    score = np.where(usable, score_push_point(delta, mag_tol, pos_tol, perimeter), -np.inf)
+    # score_push_point(delta, mag_tol, pos_tol, perimeter), its position term memoised.
+    score = np.where(usable, _margin_terms(delta, mag_tol) + pos_term, -np.inf)
     chosen = _select(run_id, score, ell, run_lengths, int(max_points))
     if not chosen:
         return ()
@@ -601,9 +634,9 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     for arr in (impulses, positions, directions):
         arr.setflags(write=False)
     return tuple(
-        PushPoint(position=position, direction=direction, segment=sg, tau=ta, min_impulse=tn,
-                  max_impulse=tx, impulse=impulse, angular_margin=dl, magnitude_tolerance=mt,
-                  position_tolerance=pt, score=sc)
+        _ranked_point(position=position, direction=direction, segment=sg, tau=ta,
+                      min_impulse=tn, max_impulse=tx, impulse=impulse, angular_margin=dl,
+                      magnitude_tolerance=mt, position_tolerance=pt, score=sc)
         for position, direction, impulse, sg, ta, tn, tx, dl, mt, pt, sc in zip(
             positions, directions, impulses, seg[chosen].tolist(), tau[chosen].tolist(),
             lo.tolist(), hi.tolist(), delta[chosen].tolist(), mag_tol[chosen].tolist(),

@@ -2,12 +2,14 @@
 The vectorised hot paths agree with straightforward reference implementations.
 
 ``ImpulseSet.from_h`` (batched facet test, pair normals by one gather) and the
-pieces of ``rank_push_points`` (candidate assembly, selection, the optional
+pieces of ``rank_push_points`` (candidate assembly, selection, the one ray test
+of the normal and edge wrenches, the one-step point construction, the optional
 prebuilt target cone and the memoised candidates) are compared with the plain
 per-row / per-candidate code they replaced, on seeded random inputs that
 include unbounded, empty, flat, redundant, duplicate and zero-row cases.
 """
 
+import dataclasses
 import functools
 import itertools
 
@@ -15,10 +17,13 @@ import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
 import pytest
 from scipy.optimize import linprog
+from scipy.spatial.transform import Rotation
 from seating_planner.errors import DegenerateFixtureError
 from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
 from seating_planner.push_region import ArcLengthTable, compute_push_region, target_cone
-from seating_planner.ranking import _candidates, _runs, _select, GRID_POINTS, rank_push_points
+from seating_planner.ranking import (
+    _candidates, _margin_bound, _ranked_point, _ray_test, _runs, _select, GRID_POINTS, PushPoint,
+    rank_push_points)
 from seating_planner.seating_set import compute_seating_set
 
 # ----------------------------------------------------------------------------------------------
@@ -345,4 +350,96 @@ def test_prebuilt_cone_and_memoised_candidates_give_the_same_points(name):
             else:
                 assert value == other or (value != value and other != other)
         for arr in (q.position, q.direction, q.impulse):
+            assert not arr.flags.writeable
+
+
+def _ref_ray_test(r, normal, w, target, cone):
+    """Return ``(t_min, t_max, delta)`` with separate ray tests of the normals and the edges."""
+    t_min, t_max = target.ray_intervals(w)
+    k = len(r)
+    if cone.whole:
+        return t_min, t_max, np.full(k, 0.5 * np.pi)
+    if cone.empty or len(cone.facets) == 0:
+        return t_min, t_max, np.zeros(k)
+    theta_n = np.arctan2(normal[:, 1], normal[:, 0])
+    base = np.zeros((2, k, 3))
+    base[0, :, 0] = 1.0
+    base[0, :, 2] = -r[:, 1]
+    base[1, :, 1] = 1.0
+    base[1, :, 2] = r[:, 0]
+    a, b = base @ cone.facets.T
+    dist = np.abs(np.mod(theta_n[:, None] - np.arctan2(b, a) + np.pi, 2.0 * np.pi) - np.pi)
+    bound = np.where(np.hypot(a, b) > 1e-12, 0.5 * np.pi - dist, 0.5 * np.pi)
+    delta = np.clip(np.min(bound, axis=1) * (1.0 - 1e-6) - 1e-8, 0.0, 0.5 * np.pi)
+
+    def edges_pass(r, normal, delta):
+        c, s = np.cos(delta), np.sin(delta)
+        nx, ny = normal[:, 0], normal[:, 1]
+        rays = np.empty((len(delta), 2, 3))
+        rays[:, 0, 0] = c * nx + s * ny
+        rays[:, 0, 1] = -s * nx + c * ny
+        rays[:, 1, 0] = c * nx - s * ny
+        rays[:, 1, 1] = s * nx + c * ny
+        rays[:, :, 2] = r[:, None, 0] * rays[:, :, 1] - r[:, None, 1] * rays[:, :, 0]
+        lo, hi = target.ray_intervals(rays)
+        return np.all(lo <= hi, axis=1)
+
+    bad = np.flatnonzero(~edges_pass(r, normal, delta))
+    lo, hi = np.zeros(len(bad)), delta[bad]
+    for _ in range(40):                                 # bisection
+        mid = 0.5 * (lo + hi)
+        good = edges_pass(r[bad], normal[bad], mid)
+        lo, hi = np.where(good, mid, lo), np.where(good, hi, mid)
+    delta[bad] = lo
+    return t_min, t_max, delta
+
+
+def test_one_ray_test_matches_separate_ones():
+    """Normal and edge wrenches in one ray_intervals call: the same intervals and margins."""
+    rng = np.random.default_rng(21)
+    bisected = 0
+    for trial in range(60):
+        target = ImpulseSet.from_h(*_random_h(rng, ('cone', 'stack', 'bounded')[trial % 3], 3))
+        if target.empty:
+            continue
+        cone = target_cone(target)
+        if trial % 2 and len(cone.facets):
+            # Facets turned a little: their bound is often refused by the ray test, so the
+            # bisection runs.
+            axis = rng.normal(size=3)
+            turn = Rotation.from_rotvec(0.2 * axis / np.linalg.norm(axis)).as_matrix()
+            cone = dataclasses.replace(cone, facets=cone.facets @ turn.T)
+        k = GRID_POINTS * int(rng.integers(1, 4))
+        r = rng.normal(size=(k, 2))
+        angle = rng.uniform(-np.pi, np.pi, k)
+        normal = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        w = np.column_stack([normal, r[:, 0] * normal[:, 1] - r[:, 1] * normal[:, 0]])
+        got = _ray_test(r, normal, w, target, cone)
+        want = _ref_ray_test(r, normal, w, target, cone)
+        for a, b in zip(got, want):
+            assert np.array_equal(a, b)
+        if not (cone.whole or cone.empty or len(cone.facets) == 0):
+            bisected += int(np.any(got[2] != _margin_bound(r, normal, cone)))
+    assert bisected >= 5
+
+
+def test_ranked_point_is_the_dataclass_construction():
+    """The one-step PushPoint of a ranking has exactly the fields the constructor gives."""
+    assert not hasattr(PushPoint, '__post_init__')
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        values = dict(position=rng.normal(size=2), direction=rng.normal(size=2),
+                      segment=int(rng.integers(0, 9)), tau=float(rng.random()),
+                      min_impulse=float(rng.random()), max_impulse=float(rng.random() + 1.0),
+                      impulse=rng.normal(size=3), angular_margin=float(rng.random()),
+                      magnitude_tolerance=float(rng.random()),
+                      position_tolerance=float(rng.random()), score=float(rng.random()))
+        fast, plain = _ranked_point(**values), PushPoint(**values)
+        assert type(fast) is PushPoint and sorted(vars(fast)) == sorted(vars(plain))
+        for key, value in vars(plain).items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(getattr(fast, key), value, equal_nan=True)
+            else:
+                assert getattr(fast, key) == value or (value != value and fast.tau == plain.tau)
+        for arr in (fast.force, fast.simulated_impulse):
             assert not arr.flags.writeable

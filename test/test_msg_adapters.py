@@ -257,6 +257,51 @@ def test_fixel_nan_friction_takes_the_default():
     assert ma.fixel_from_msg(_fixel_msg(friction=0.2), default_friction=0.3).friction == 0.2
 
 
+def _same_fixels(got, want):
+    assert len(got) == len(want)
+    for a, b in zip(got, want):
+        assert np.array_equal(a.position, b.position) and np.array_equal(a.normal, b.normal)
+        assert (a.friction, a.name) == (b.friction, b.name)
+
+
+def test_memoised_fixels_match_the_per_message_conversion():
+    """fixels_from_msgs (memoised on the numbers) gives what fixel_from_msg gives, never stale."""
+    rng = np.random.default_rng(8)
+    for trial in range(60):
+        n = int(rng.integers(0, 5))
+        angles = rng.uniform(-np.pi, np.pi, n)
+        frictions = np.where(rng.random(n) < 0.3, math.nan, rng.uniform(0.0, 0.5, n))
+        msgs = [_fixel_msg(normal=(math.cos(a), math.sin(a), float(rng.choice([0.0, -0.0]))),
+                           friction=float(f), position=tuple(rng.normal(size=3).tolist()))
+                for a, f in zip(angles.tolist(), frictions.tolist())]
+        default = (None, 0.25)[trial % 2]
+        prefix = ('fixels', 'request.fixels')[trial % 3 == 0]
+        if default is None and np.isnan(frictions).any():
+            with pytest.raises(InvalidInputError):
+                ma.fixels_from_msgs(msgs, prefix, default)
+            continue
+        assert all(type(v) is float for m in msgs for v in (m.position.x, m.normal.z, m.friction))
+        want = tuple(ma.fixel_from_msg(m, f'{prefix}[{i}]', default) for i, m in enumerate(msgs))
+        _same_fixels(ma.fixels_from_msgs(msgs, prefix, default), want)
+        _same_fixels(ma.fixels_from_msgs(msgs, prefix, default), want)       # from the memo
+        if n:
+            msgs[-1].position.x += 0.5                      # a changed fixture is converted anew
+            _same_fixels(ma.fixels_from_msgs(msgs, prefix, default), want[:-1] + (
+                ma.fixel_from_msg(msgs[-1], f'{prefix}[{n - 1}]', default),))
+
+
+def test_fixel_messages_holding_other_types_are_checked_as_before():
+    """Values that are not floats (a message filled by hand) skip the memo and its packing."""
+    good, bad = ma.fixel_to_msg(FIXELS[0]), ma.fixel_to_msg(FIXELS[1])
+    bad.friction = True                                    # would pack as 1.0
+    with pytest.raises(InvalidInputError) as info:
+        ma.fixels_from_msgs([good, bad])
+    assert info.value.field == 'fixels[1].friction'
+    whole = ma.fixel_to_msg(FIXELS[1])
+    whole.position.x = 0                                   # an int: converted, not rejected
+    assert ma.fixels_from_msgs([good, whole])[1].position[0] == 0.0
+
+
 # ----------------------------------------------------------------------- impulse sets
 
 def _sets(result):
