@@ -501,10 +501,10 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     Returns
     -------
     tuple or None
-        ``(run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r, normal, finite)``,
-        read-only (``pos_term`` the position term of the score; ``r`` and ``normal``
-        ``(m, 2)`` in the part frame; ``finite`` whether the normal is, which a
-        rotation keeps), or None without runs.
+        ``(run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, frame, finite)``,
+        read-only (``pos_term`` the position term of the score; ``frame`` ``(2 m, 2)``
+        the points r and then the normals in the part frame; ``finite`` whether the
+        normal is, which a rotation keeps), or None without runs.
 
     """
     runs = _runs(_Partition(pieces), boundary.n_segments)
@@ -524,7 +524,8 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     n_part = boundary.inward_normal(seg, tau)
     finite = np.logical_and.reduce(np.isfinite(n_part), axis=1)
     pos_term = _position_term(pos_tol, table.perimeter)
-    out = (run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r_part, n_part, finite)
+    frame = np.concatenate([r_part, n_part])            # rotated by one product
+    out = (run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, frame, finite)
     for arr in out:
         arr.setflags(write=False)
     return out
@@ -594,10 +595,13 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     found = _pose_free_candidates(boundary, region.pieces)
     if found is None:
         return ()
-    run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, r_part, n_part, finite = found
+    run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, frame, finite = found
     rot, trans = pose_matrix(pose)
-    r, normal = r_part @ rot.T, n_part @ rot.T          # as contact_frames
-    w = np.empty((len(r), 3))
+    # As contact_frames: r_part @ rot.T and n_part @ rot.T (the same rows of one product).
+    frame = frame @ rot.T
+    k = len(run_id)
+    r, normal = frame[:k], frame[k:]
+    w = np.empty((k, 3))
     w[:, :2] = normal
     w[:, 2] = r[:, 0] * normal[:, 1] - r[:, 1] * normal[:, 0]      # as geometry.cross2
     if cone is None:
@@ -661,23 +665,25 @@ def _select(run_id: np.ndarray, score: np.ndarray, ell: np.ndarray, run_lengths:
             if len(chosen) == n_runs:
                 break
     chosen = chosen[:max_points]
-    separation = [max(3.0 * length / (GRID_POINTS - 1), length / (max_points + 1)) * (1.0 - 1e-9)
-                  for length in run_lengths.tolist()]
-    taken = {runs[i]: [ells[i]] for i in chosen}
-    picked = set(chosen)
-    for i in order:
-        if len(chosen) >= max_points:
-            break
-        run = runs[i]
-        if i in picked or run not in taken:
-            continue
-        gap, here, others = separation[run], ells[i], taken[run]
-        for e in others:
-            if not abs(here - e) >= gap:
-                break
-        else:
-            chosen.append(i)
-            picked.add(i)
-            others.append(here)
+    room = max_points - len(chosen)
+    if room > 0:
+        separation = [max(3.0 * length / (GRID_POINTS - 1), length / (max_points + 1))
+                      * (1.0 - 1e-9) for length in run_lengths.tolist()]
+        taken = {runs[i]: [ells[i]] for i in chosen}
+        picked = set(chosen)
+        for i in order:
+            run = runs[i]
+            if i in picked or run not in taken:
+                continue
+            gap, here, others = separation[run], ells[i], taken[run]
+            for e in others:
+                if not abs(here - e) >= gap:
+                    break
+            else:
+                chosen.append(i)
+                others.append(here)
+                room -= 1
+                if not room:
+                    break
     chosen.sort(key=lambda i: (-scores[i], runs[i], ells[i]))
     return chosen
