@@ -610,8 +610,11 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     usable = finite & (t_min <= t_max) & (delta >= math.atan(mu) - 1e-9)
     floor = np.where(t_min > 0, t_min, MAGNITUDE_FLOOR * t_max)
     half_line = np.isinf(t_max)
-    with np.errstate(divide='ignore', invalid='ignore'):
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
         mag_tol = np.where(half_line, np.inf, np.log(t_max / floor))
+        # The recommended magnitudes: sqrt(floor t_max) for an interval, 2 t_min for a half
+        # line from t_min > 0, the apex norm (or 1) over |w| for a half line from 0 (below).
+        mag = np.where(half_line, 2.0 * t_min, np.sqrt(floor * t_max))
     # numpy.nan_to_num(mag_tol, nan=0.0, posinf=np.inf) on the usable points, 0 elsewhere.
     mag_tol = np.where(usable & ~np.isnan(mag_tol), np.maximum(mag_tol, _NEG_FINITE), 0.0)
     # score_push_point(delta, mag_tol, pos_tol, perimeter), its position term memoised.
@@ -620,13 +623,8 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     if not chosen:
         return ()
     chosen = np.array(chosen)
-    # The recommended magnitudes: sqrt(floor t_max) for an interval, 2 t_min for a half line
-    # from t_min > 0, the apex norm (or 1) over |w| for a half line from 0.
-    lo, hi, w = t_min[chosen], t_max[chosen], w[chosen]
-    half = half_line[chosen]
-    with np.errstate(invalid='ignore', over='ignore'):
-        mag = np.where(half, 2.0 * lo, np.sqrt(floor[chosen] * hi))
-    from_zero = np.flatnonzero(half & ~(lo > 0))
+    lo, hi, w, mag = t_min[chosen], t_max[chosen], w[chosen], mag[chosen]
+    from_zero = (half_line[chosen] & ~(lo > 0)).nonzero()[0]
     if len(from_zero):
         apex = target.apex
         apex_norm = 0.0 if apex is None else float(np.linalg.norm(apex))
