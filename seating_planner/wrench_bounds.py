@@ -43,6 +43,15 @@ class PieceCones:
     theta_width : numpy.ndarray, shape (k,)
         :math:`\theta_{end} - \theta_{start}` (friction included); at least
         :math:`\pi` is reported as is for invalid pieces.
+    edge_rays : numpy.ndarray, shape (k, 4, 3)
+        The rays :math:`(\hat{d}_s', X_{min})`, :math:`(\hat{d}_s', X_{max})`,
+        :math:`(\hat{d}_e', X_{min})`, :math:`(\hat{d}_e', X_{max})` at the inner
+        directions :math:`\theta_{start} + w_0` and :math:`\theta_{end} - w_0`
+        (:math:`w_0` the width without friction).  With ``rays`` they give the
+        cones of the two friction-edge families: ``rays[:, :2]`` with
+        ``edge_rays[:, :2]`` contains the clockwise edge wrench of every point
+        of the piece, ``edge_rays[:, 2:]`` with ``rays[:, 2:]`` the
+        counter-clockwise one.  NaN for invalid pieces.
 
     """
 
@@ -50,6 +59,7 @@ class PieceCones:
     valid: np.ndarray
     theta_start: np.ndarray
     theta_width: np.ndarray
+    edge_rays: np.ndarray
 
 
 def _unit(theta: np.ndarray) -> np.ndarray:
@@ -116,8 +126,20 @@ def piece_wrench_cones(ctrl: npt.ArrayLike, pusher_friction: float) -> PieceCone
         rays[:, 2, 2] = np.min(x_e, axis=1)
         rays[:, 3, 2] = np.max(x_e, axis=1)
     rays[~valid] = np.nan
+    # The edge families: the tangent range alone, turned by -phi and by +phi.
+    edge_rays = np.empty((k, 4, 3))
+    if k:
+        with np.errstate(invalid='ignore'):
+            d_in = np.stack([_unit(theta_start + theta_width - 2.0 * phi),
+                             _unit(theta_start + 2.0 * phi)], axis=1)    # (k, 2, 2)
+        x_in = cross2(ctrl[:, None, :, :], d_in[:, :, None, :])          # (k, 2, d+1)
+        edge_rays[:, 0::2, 0:2] = d_in
+        edge_rays[:, 1::2, 0:2] = d_in
+        edge_rays[:, 0::2, 2] = np.min(x_in, axis=2)
+        edge_rays[:, 1::2, 2] = np.max(x_in, axis=2)
+    edge_rays[~valid] = np.nan
     return PieceCones(rays=rays, valid=valid, theta_start=theta_start,
-                      theta_width=theta_width)
+                      theta_width=theta_width, edge_rays=edge_rays)
 
 
 def point_wrenches(r: npt.ArrayLike, normal: npt.ArrayLike,

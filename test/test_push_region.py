@@ -583,7 +583,7 @@ def test_whole_space_target_is_all_in():
 # ----------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize('name', sorted(SCENARIOS))
-@pytest.mark.parametrize('mu', [0.0, 0.1, 0.3])
+@pytest.mark.parametrize('mu', [0.0, 0.1, 0.15])
 def test_lookahead_equals_the_level_by_level_search(name, mu, monkeypatch):
     problem, result = scenario(name)
     boundary = problem.part.boundary

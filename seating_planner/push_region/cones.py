@@ -2,8 +2,9 @@
 Cone tests of the push-region search: does a piece's wrench cone meet the target set.
 
 Certificates for *in* (every ray of the cone meets S) and *out* (an exact separating
-plane, or a facet that no ray can cross), batched over the pieces of a level. The proofs:
-doc/theory.md (push_region).
+plane, or a facet that no ray can cross, for the piece cone or for the cone of one
+friction-edge family), batched over the pieces of a level. The proofs: doc/theory.md
+(push_region).
 """
 
 from dataclasses import dataclass
@@ -239,9 +240,26 @@ def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, 
             & (check[:, 4:].max(axis=1) <= 1e-9))
 
 
+#: Rows of the ``(k, 8, 3)`` piece rays (cone, then edge rays) that generate the cone of
+#: the clockwise and of the counter-clockwise friction-edge family.
+_EDGE_FAMILIES = np.array([[0, 1, 4, 5], [6, 7, 2, 3]])
+
+
 def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
               cone: TargetCone) -> np.ndarray:
-    """Status codes (in / out / undecided) of pieces with cones ``rays (k, 4, 3)``."""
+    """
+    Status codes (in / out / undecided) of pieces with cones ``rays``.
+
+    ``rays`` is ``(k, 4, 3)``, the piece cones, or ``(k, 8, 3)``, the piece
+    cones followed by their edge rays (pusher friction; see
+    :meth:`seating_planner.push_region.pieces._PieceLevels.pieces`).  *In*: the
+    four rays of the piece cone meet S.  *Out*: the piece cone, or (with the
+    edge rays) the cone of one friction-edge family, meets cone(S) only at the
+    origin or lies behind a blocking facet of S.  The separating-plane test
+    runs only on cones none of whose generators meets S (a generator in S
+    lies in cone(S); :data:`OUT_MARGIN` keeps the two exclusive) and only for
+    the pieces that no facet blocks.
+    """
     status = np.full(rays.shape[0], _UNDECIDED, dtype=int)
     if cone.empty:
         status[valid] = _OUT
@@ -252,19 +270,38 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
     if len(idx) < len(valid):
         rays = rays[idx]
     t_min, t_max = target.ray_intervals(rays.reshape(-1, 3))          # one matrix product
-    meets = (t_min <= t_max).reshape(-1, 4).all(axis=1)
+    ray_meets = (t_min <= t_max).reshape(len(rays), -1)
+    meets = ray_meets[:, :4].all(axis=1)
     status[idx[meets]] = _IN
-    if not cone.whole and not meets.all():
-        rest = rays[~meets]
-        unit = rest / np.sqrt(_dot3(rest, rest))[..., None]
-        # Pieces that a facet of S blocks are out; only the others need a separating plane.
-        if len(cone.blocking):
-            out = ((unit.reshape(-1, 3) @ cone.blocking.T).reshape(len(unit), 4, -1)
+    if cone.whole or meets.all():
+        return status
+    rest = rays[~meets]
+    m = len(rest)
+    # Candidate cones (rows): the piece cone, and with the edge rays the two edge-family
+    # cones, each only when none of its rays shared with the piece cone meets S.
+    missed = ~ray_meets[~meets]
+    cand = missed[:, :4].all(axis=1)[None]
+    if rest.shape[1] == 8:
+        cand = np.vstack([cand, missed[:, _EDGE_FAMILIES[0]].all(axis=1),
+                          missed[:, _EDGE_FAMILIES[1]].all(axis=1)])
+        rest = np.concatenate([rest[:, :4], rest[:, _EDGE_FAMILIES[0]],
+                               rest[:, _EDGE_FAMILIES[1]]])
+    row = np.flatnonzero(cand.ravel())
+    if not len(row):
+        return status
+    piece = row % m
+    unit = rest[row]
+    unit /= np.sqrt(_dot3(unit, unit))[..., None]
+    out = np.zeros(m, dtype=bool)
+    # Pieces that a facet of S blocks are out; only the others need a separating plane.
+    if len(cone.blocking):
+        blocked = ((unit.reshape(-1, 3) @ cone.blocking.T).reshape(len(unit), 4, -1)
                    .max(axis=1) <= _DOT_TOL).any(axis=1)
-        else:
-            out = np.zeros(len(unit), dtype=bool)
-        if not out.all():
-            out[~out] = _separated_unit(unit[~out], cone.generators, cone.facets, OUT_MARGIN,
-                                        cone.cross_maps)
-        status[idx[~meets][out]] = _OUT
+        out[piece[blocked]] = True
+    left = ~out[piece]
+    if left.any():
+        separated = _separated_unit(unit[left], cone.generators, cone.facets, OUT_MARGIN,
+                                    cone.cross_maps)
+        out[piece[left][separated]] = True
+    status[idx[~meets][out]] = _OUT
     return status

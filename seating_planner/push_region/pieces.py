@@ -31,8 +31,9 @@ class RegionPiece:
     tau0, tau1 : float
         Parameter interval on that segment, ``0 <= tau0 < tau1 <= 1``.
     status : str
-        ``'in'`` (every point can seat the part), ``'out'`` (no point can) or
-        ``'partial'`` (undecided at the resolution).
+        ``'in'`` (every point passes the point test: every push direction of
+        its friction cone can seat the part), ``'out'`` (no point passes it)
+        or ``'partial'`` (undecided at the resolution).
     arc_length : float
         Arc length of the piece [m].
 
@@ -162,10 +163,20 @@ class _PieceLevels:
         self._lock = threading.Lock()       # memoised: planners in several threads share it
 
     def pieces(self, ctrl: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return the part-frame cone rays ``(k, 4, 3)``, validity and lengths of pieces."""
+        """
+        Return the part-frame cone rays, validity and lengths of pieces.
+
+        The rays are ``(k, 4, 3)``, the piece cone, without pusher friction;
+        with friction ``(k, 8, 3)``: the piece cone, then the ``edge_rays`` of
+        :class:`seating_planner.wrench_bounds.PieceCones` (for the edge-family
+        certificate of :func:`seating_planner.push_region.cones._classify`).
+        """
         cones = piece_wrench_cones(ctrl, self._friction)
+        rays = cones.rays
+        if self._friction > 0:
+            rays = np.concatenate([rays, cones.edge_rays], axis=1)
         # Arc length from the piece's own control points: the whole of its Bezier curve.
-        return cones.rays, cones.valid, gauss_arc_lengths(bezier_derivative_ctrl(ctrl))
+        return rays, cones.valid, gauss_arc_lengths(bezier_derivative_ctrl(ctrl))
 
     def level(self, level: int) -> Optional[tuple]:
         """Return ``(ctrl, rays, valid, length)`` of the pieces of ``level`` (None: too many)."""
@@ -204,8 +215,9 @@ class RegionTree:
         ``(k, d + 1, 2)`` Bezier control points of the visited pieces, part
         frame, relative to the centre of mass.
     rays, valid : numpy.ndarray
-        ``(k, 4, 3)`` and ``(k,)``: their wrench cones in the part frame
-        (:func:`seating_planner.wrench_bounds.piece_wrench_cones`).
+        ``(k, 4, 3)`` (``(k, 8, 3)`` with pusher friction: the edge rays follow,
+        see :meth:`_PieceLevels.pieces`) and ``(k,)``: their wrench cones in the
+        part frame (:func:`seating_planner.wrench_bounds.piece_wrench_cones`).
     length : numpy.ndarray
         ``(k,)`` arc lengths [m].
     status : numpy.ndarray
