@@ -430,6 +430,64 @@ def test_point_passes_is_the_two_edge_test():
         assert np.all(lo <= hi)
 
 
+def edge_margins_by_lp(boundary, pose, target, mu, seg, tau):
+    r"""
+    Return the LP margins ``(k, 2)`` of each point's two friction edges.
+
+    For the clockwise and the counter-clockwise edge w of each point,
+    :math:`\max_{0 \le t \le T} \min_k (t A_k w - b_k)` by linprog (> 0: the edge's ray
+    meets S with room to spare, < 0: it misses S).  Built from the boundary and the
+    inequalities of S alone, not from the wrench or cone code of the package.
+    """
+    from seating_planner.geometry import pose_matrix
+    rot, _ = pose_matrix(pose)
+    r = boundary.evaluate(seg, tau) @ rot.T
+    n = boundary.inward_normal(seg, tau) @ rot.T
+    a_mat, b_vec = np.asarray(target.A, float), np.asarray(target.b, float)
+    big = 1e3 * (1.0 + np.max(np.abs(b_vec)))
+    margins = np.empty((len(seg), 2))
+    for j, angle in enumerate((-math.atan(mu), math.atan(mu))):
+        c, s = math.cos(angle), math.sin(angle)
+        d = np.stack([c * n[:, 0] - s * n[:, 1], s * n[:, 0] + c * n[:, 1]], axis=1)
+        w = np.concatenate([d, (r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0])[:, None]], axis=1)
+        for i, aw in enumerate(w @ a_mat.T):
+            # Variables (t, e): maximise e subject to e - t A_k w <= -b_k, 0 <= t <= big.
+            res = linprog(c=[0.0, -1.0], A_ub=np.stack([-aw, np.ones(len(aw))], axis=1),
+                          b_ub=-b_vec, bounds=[(0.0, big), (None, None)], method='highs')
+            assert res.status == 0
+            margins[i, j] = -res.fun
+    return margins
+
+
+@pytest.mark.parametrize('name', sorted(SCENARIOS))
+@pytest.mark.parametrize('mu', [0.1, 0.3])
+def test_points_passing_for_one_friction_edge_only_are_certified_out(name, mu):
+    """
+    Check the edge-family certificate against an LP per friction edge.
+
+    A point whose one friction edge meets S and the other does not fails the point
+    test, and the search reports it *out* (not *partial*).  No point of the grid may
+    contradict a certified piece.
+    """
+    problem, result = scenario(name)
+    boundary, pose = problem.part.boundary, problem.part.pose
+    target = result.seating_set
+    region = compute_push_region(boundary, pose, target, mu, RESOLUTION)
+    seg = np.repeat(np.arange(boundary.n_segments), 100)
+    tau = np.tile((np.arange(100) + 0.5) / 100, boundary.n_segments)
+    margin = edge_margins_by_lp(boundary, pose, target, mu, seg, tau)
+    clear = np.all(np.abs(margin) > 1e-6, axis=1)           # not borderline for the LP
+    passes = np.all(margin > 0, axis=1)
+    mixed = clear & np.any(margin > 0, axis=1) & ~passes
+    status = region.status_at(seg, tau)
+    assert not np.any(clear & passes & (status == STATUSES.index('out')))
+    assert not np.any(clear & ~passes & (status == STATUSES.index('in')))
+    assert np.count_nonzero(mixed) >= 10                  # there are such points
+    # They are out, except within the resolution of where a region ends.
+    partial = status[mixed] == STATUSES.index('partial')
+    assert np.count_nonzero(partial) <= 0.1 * np.count_nonzero(mixed)
+
+
 def test_deadline_stops_the_refinement_with_partial_pieces():
     import time
     problem, result = scenario('egg')

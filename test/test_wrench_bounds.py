@@ -24,11 +24,18 @@ def in_cone(rays, wrenches):
     return worst
 
 
-def sample_contact_wrenches(piece, mu, rng, m):
-    """Exact contact wrenches of ``m`` random points/directions of a Bezier piece (r frame)."""
+def sample_contact_wrenches(piece, mu, rng, m, edge=None):
+    """
+    Exact contact wrenches of ``m`` random points/directions of a Bezier piece (r frame).
+
+    ``edge`` -1 or +1: only the clockwise or counter-clockwise friction-cone edge of
+    each point (the ends of the piece included).
+    """
     tau = np.concatenate([[0.0, 1.0], rng.uniform(0, 1, m - 2)])
     spin = rng.uniform(-1, 1, m) * math.atan(mu)
     spin[:2] = [-math.atan(mu), math.atan(mu)]    # friction-cone edges at the ends
+    if edge is not None:
+        spin[:] = edge * math.atan(mu)
     tangent = bezier_eval(bezier_derivative_ctrl(piece), tau)
     speed = np.linalg.norm(tangent, axis=1)
     keep = speed > 1e-9 * np.max(speed)           # drop cusps (no normal there)
@@ -88,6 +95,57 @@ def test_cubic_piece_cones_contain_all_sampled_contact_wrenches():
 def test_polygon_piece_cones_contain_all_sampled_contact_wrenches():
     counts = run_property(1, max_examples=60)
     assert counts['wrenches'] >= 10_000
+
+
+def edge_family_cones(cone, i=0):
+    """Return the cones ``(4, 3)`` of the clockwise and counter-clockwise edges of piece i."""
+    rays, edge = cone.rays[i], cone.edge_rays[i]
+    return np.vstack([rays[:2], edge[:2]]), np.vstack([edge[2:], rays[2:]])
+
+
+@settings(derandomize=True, deadline=None, max_examples=120)
+@given(ctrl=st.lists(coordinate, min_size=8, max_size=8),
+       interval=st.tuples(st.floats(0, 1), st.floats(0, 1)),
+       mu=st.floats(0.01, 0.5),
+       angle=st.floats(-math.pi, math.pi),
+       seed=st.integers(0, 2 ** 31))
+def test_edge_family_cones_contain_every_edge_wrench_of_their_side(ctrl, interval, mu, angle,
+                                                                   seed):
+    lo, hi = sorted(interval)
+    if hi - lo < 1e-3:
+        lo, hi = 0.0, 1.0
+    piece = rotate(angle, bezier_restrict(np.array(ctrl).reshape(1, 4, 2), lo, hi)[0])
+    cone = piece_wrench_cones(piece[None], mu)
+    if not cone.valid[0]:
+        assert np.all(np.isnan(cone.edge_rays[0]))
+        return
+    minus, plus = edge_family_cones(cone)
+    np.testing.assert_allclose(np.linalg.norm(cone.edge_rays[0, :, :2], axis=1), 1.0)
+    rng = np.random.default_rng(seed)
+    assert in_cone(minus, sample_contact_wrenches(piece, mu, rng, 100, edge=-1)) <= 1e-9
+    assert in_cone(plus, sample_contact_wrenches(piece, mu, rng, 100, edge=+1)) <= 1e-9
+    # Inside the piece cone (of which they are the two sides).
+    assert in_cone(cone.rays[0], np.vstack([minus, plus])) <= 1e-9
+
+
+def test_edge_family_cones_of_a_straight_edge_are_its_edge_wrenches():
+    a, b = np.array([0.3, -1.0]), np.array([-0.4, 2.0])
+    mu = 0.2
+    cone = piece_wrench_cones(np.array([[a, b]]), mu)
+    minus, plus = edge_family_cones(cone)
+    r = np.linspace(0, 1, 11)[:, None] * (b - a) + a
+    normal = np.tile(rotate(0.5 * math.pi, (b - a) / np.linalg.norm(b - a)), (11, 1))
+    edges = point_wrenches(r, normal, mu)                    # (11, 2, 3)
+    assert in_cone(minus, edges[:, 0]) <= 1e-12
+    assert in_cone(plus, edges[:, 1]) <= 1e-12
+    # Tight: a straight edge turns no tangent, so each family misses the other's edges.
+    for w in edges[:, 1]:
+        assert in_cone(minus, w[None]) > 1e-3
+    for w in edges[:, 0]:
+        assert in_cone(plus, w[None]) > 1e-3
+    frictionless = piece_wrench_cones(np.array([[a, b]]), 0.0)
+    np.testing.assert_allclose(edge_family_cones(frictionless)[0], frictionless.rays[0],
+                               atol=1e-15)
 
 
 def test_straight_edge_frictionless_is_tight():
