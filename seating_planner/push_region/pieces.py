@@ -160,6 +160,7 @@ class _PieceLevels:
         for arr in first[1:]:
             arr.setflags(write=False)
         self._levels = [first]
+        self._flat = first + ((0, len(first[0])),)
         self._lock = threading.Lock()       # memoised: planners in several threads share it
 
     def pieces(self, ctrl: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -193,7 +194,20 @@ class _PieceLevels:
                 for arr in built:
                     arr.setflags(write=False)
                 self._levels.append(built)
+                flat = tuple(np.concatenate([old, new]) for old, new in zip(self._flat, built))
+                for arr in flat:
+                    arr.setflags(write=False)
+                self._flat = flat + (self._flat[-1] + (len(flat[0]),),)
             return self._levels[level]
+
+    def flat(self) -> tuple:
+        """
+        Return ``(ctrl, rays, valid, length, offsets)`` of all the levels built so far.
+
+        The levels one after the other: piece ``i`` of level ``L`` is row
+        ``offsets[L] + i`` (rows never move when deeper levels are built).
+        """
+        return self._flat
 
 
 @functools.lru_cache(maxsize=8)

@@ -130,8 +130,9 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
         return again
     search = _subdivide(boundary, float(pusher_friction), cos, sin, target, cone, res,
                         int(max_pieces), deadline)
-    pieces, totals = _merged_pieces(search.leaves)
-    tree = None if search.cut_short else _region_tree(key, search.visited)
+    levels = _piece_levels(boundary, float(pusher_friction))
+    pieces, totals = _merged_pieces(levels, search)
+    tree = None if search.cut_short else _region_tree(key, levels, search)
     return PushRegionResult(pieces=pieces, cone_tests=search.tests, levels=search.levels,
                             elapsed=time.perf_counter() - start, in_length=totals[0],
                             out_length=totals[1], partial_length=totals[2],
@@ -174,8 +175,15 @@ def _recertified(warm_start: Optional[PushRegionResult], key: tuple, cos: float,
 class _Search:
     """What :func:`_subdivide` found: leaves and visited pieces per level, and counters."""
 
-    leaves: list = field(default_factory=list)    # (seg, tau0, tau1, status, length) per level
-    visited: list = field(default_factory=list)   # (ctrl, rays, valid, length, status) per level
+    # Cached levels: (level, index in the level, status) of the leaves, and the rows of the
+    # flat piece cache (``_PieceLevels.flat``) of every visited piece.
+    leaves: list = field(default_factory=list)
+    visited: list = field(default_factory=list)
+    # Beyond the cached levels: (seg, tau0, tau1, status, length) of the leaves and
+    # (ctrl, rays, valid, length, status) of the visited pieces, per level.
+    deep_leaves: list = field(default_factory=list)
+    deep_visited: list = field(default_factory=list)
+    known: Optional[np.ndarray] = None   # statuses of the flat cache's rows classified so far
     tests: int = 0
     levels: int = 0
     budget_reached: bool = False
@@ -188,28 +196,25 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
     """Classify level by level from the whole segments, splitting the undecided pieces."""
     levels = _piece_levels(boundary, pusher_friction)
     n = boundary.n_segments
-    body = boundary.bezier()                 # part frame, from the COM
     index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
-    seg = np.arange(n)
-    t0 = np.zeros(n)
-    t1 = np.ones(n)
+    body = None                              # beyond the cached levels: the pieces themselves
+    seg = t0 = t1 = None                     # and their segments and parameter intervals
     found = _Search()
-    ahead = {}                               # level -> statuses classified ahead (dense)
+    covered = -1                             # deepest level classified ahead
     level = 0
     level_start = time.perf_counter()
     while True:
-        found.tests += seg.size
-        cached = levels.level(level)
-        if cached is not None:
-            body, rays, valid, length = (x[index] for x in cached)
-            known = ahead.pop(level, None)
-            if known is None:
-                known = _classify_ahead(levels, level, index, cos, sin, target, cone, res, ahead)
-            status = known[index]
+        if body is None:
+            if level > covered:
+                covered = _classify_ahead(levels, level, index, cos, sin, target, cone, res,
+                                          found)
+            rows = levels.flat()[-1][level] + index
+            status = found.known[rows]
         else:
             rays, valid, length = levels.pieces(body)
             status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone,
                                    res)
+        found.tests += status.size
         split = status == _UNDECIDED
         level += 1
         now = time.perf_counter()
@@ -223,27 +228,38 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
             status[split] = _PARTIAL
             split[:] = False
         done = ~split
-        found.visited.append((body, rays, valid, length, status.copy()))
-        found.leaves.append((seg[done], t0[done], t1[done], status[done], length[done]))
+        if body is None:
+            found.visited.append((rows, status))
+            found.leaves.append((level - 1, index[done], status[done], rows[done]))
+        else:
+            found.deep_visited.append((body, rays, valid, length, status))
+            found.deep_leaves.append((seg[done], t0[done], t1[done], status[done],
+                                      length[done]))
         if not np.any(split):
             break
-        if levels.level(level) is None:      # beyond the cached levels: split here
+        if body is None and levels.level(level) is None:   # the first level beyond the cache
+            parent = index[split]
+            body = levels.flat()[0][rows[split]]
+            seg = parent >> (level - 1)
+            t0 = np.ldexp((parent - (seg << (level - 1))).astype(float), 1 - level)
+            t1 = t0 + 2.0 ** (1 - level)
+            split = np.ones(len(parent), dtype=bool)
+        if body is None:
+            index = np.concatenate([2 * index[split], 2 * index[split] + 1])
+        else:                                # split here (all deeper levels are uncached too)
             left, right = bezier_split(body[split], 0.5)
             body = np.concatenate([left, right])
-        else:                                # (all deeper levels are beyond them too)
-            index = np.concatenate([2 * index[split], 2 * index[split] + 1])
-        s, a, b = seg[split], t0[split], t1[split]
-        mid = 0.5 * (a + b)
-        seg = np.concatenate([s, s])
-        t0 = np.concatenate([a, mid])
-        t1 = np.concatenate([mid, b])
+            s, a, b = seg[split], t0[split], t1[split]
+            mid = 0.5 * (a + b)
+            seg = np.concatenate([s, s])
+            t0 = np.concatenate([a, mid])
+            t1 = np.concatenate([mid, b])
     found.levels = level
     return found
 
 
 def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: float,
-                    target: ImpulseSet, cone: TargetCone, res: float, ahead: dict
-                    ) -> np.ndarray:
+                    target: ImpulseSet, cone: TargetCone, res: float, found: _Search) -> int:
     """
     Classify the pieces ``index`` of a cached level and their descendants in one batch.
 
@@ -252,33 +268,41 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
     instead of ``k + 1``: a level of a few pieces costs mostly numpy call
     overhead).  The search visits only the children of undecided pieces, all of
     them among these; a piece's status does not depend on the batch it is
-    classified in, so the search and its result are the same.  Returns the
-    statuses of ``level`` as a dense array over the cached level (-1 where not
-    classified) and stores those of the deeper levels in ``ahead``.
+    classified in, so the search and its result are the same.  The statuses
+    go to ``found.known`` (rows of the flat piece cache, -1 where not
+    classified); returns ``level + k``.
     """
     depth = 0
     while ((depth + 1) < MAX_LEVEL - level
            and len(index) * (2 ** (depth + 2) - 1) <= LOOKAHEAD_PIECES
            and levels.level(level + depth + 1) is not None):
         depth += 1
-    chosen = [(index[:, None] * 2 ** d + np.arange(2 ** d)).ravel() for d in range(depth + 1)]
-    cached = [levels.level(level + d) for d in range(depth + 1)]
-    rays, valid, length = (np.concatenate([c[i][k] for c, k in zip(cached, chosen)])
-                           for i in (1, 2, 3))
-    status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone, res)
-    dense, start = [], 0
-    for c, k in zip(cached, chosen):
-        full = np.full(len(c[0]), -1)
-        full[k] = status[start:start + len(k)]
-        start += len(k)
-        dense.append(full)
-    ahead.update({level + d: dense[d] for d in range(1, depth + 1)})
-    return dense[0]
+    _, rays, valid, length, offsets = levels.flat()
+    rows = np.concatenate([offsets[level + d] + ((index[:, None] << d) + np.arange(2 ** d)).ravel()
+                           for d in range(depth + 1)])
+    if found.known is None or len(found.known) < len(valid):
+        known = np.full(len(valid), -1)
+        if found.known is not None:
+            known[:len(found.known)] = found.known
+        found.known = known
+    found.known[rows] = _final_status(_rotate_rays(rays[rows], cos, sin), valid[rows],
+                                      length[rows], target, cone, res)
+    return level + depth
 
 
-def _merged_pieces(leaves: list) -> Tuple[Tuple[RegionPiece, ...], list]:
+def _merged_pieces(levels, found: _Search) -> Tuple[Tuple[RegionPiece, ...], list]:
     """Return the leaves as region pieces, neighbours of one status merged, and the totals."""
-    l_seg, l_t0, l_t1, l_st, l_len = (np.concatenate(x) for x in zip(*leaves))
+    index, l_st, rows = (np.concatenate([leaf[i] for leaf in found.leaves]) for i in (1, 2, 3))
+    level = np.repeat([leaf[0] for leaf in found.leaves], [len(leaf[1]) for leaf in found.leaves])
+    # Piece k of a level L spans [k 2^-L, (k + 1) 2^-L] of its segment (exact in binary).
+    l_seg = index >> level
+    k = (index - (l_seg << level)).astype(float)
+    l_t0, l_t1 = np.ldexp(k, -level), np.ldexp(k + 1.0, -level)
+    l_len = levels.flat()[3][rows]
+    if found.deep_leaves:
+        deep = [np.concatenate(x) for x in zip(*found.deep_leaves)]
+        l_seg, l_t0, l_t1, l_st, l_len = (np.concatenate([a, b]) for a, b in
+                                          zip((l_seg, l_t0, l_t1, l_st, l_len), deep))
     order = np.lexsort((l_t0, l_seg))
     l_seg, l_t0, l_t1, l_st, l_len = (x[order] for x in (l_seg, l_t0, l_t1, l_st, l_len))
     first = np.ones(len(l_seg), dtype=bool)
@@ -293,9 +317,15 @@ def _merged_pieces(leaves: list) -> Tuple[Tuple[RegionPiece, ...], list]:
     return pieces, totals
 
 
-def _region_tree(key: tuple, visited: list) -> RegionTree:
+def _region_tree(key: tuple, levels, found: _Search) -> RegionTree:
     """Return the visited pieces of every level as a read-only tree for a later warm start."""
-    ctrl, rays, valid, lengths, codes = (np.concatenate(x) for x in zip(*visited))
+    rows, codes = (np.concatenate(x) for x in zip(*found.visited))
+    flat = levels.flat()
+    ctrl, rays, valid, lengths = (x[rows] for x in flat[:4])
+    if found.deep_visited:
+        deep = [np.concatenate(x) for x in zip(*found.deep_visited)]
+        ctrl, rays, valid, lengths, codes = (np.concatenate([a, b]) for a, b in
+                                             zip((ctrl, rays, valid, lengths, codes), deep))
     for arr in (ctrl, rays, valid, lengths, codes):
         arr.setflags(write=False)
     return RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths, status=codes)
