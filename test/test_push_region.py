@@ -488,6 +488,27 @@ def test_points_passing_for_one_friction_edge_only_are_certified_out(name, mu):
     assert np.count_nonzero(partial) <= 0.1 * np.count_nonzero(mixed)
 
 
+def test_rays_meet_is_ray_intervals_to_the_last_bit():
+    from seating_planner.push_region.cones import _rays_meet
+    rng = np.random.default_rng(3)
+    sets = [t for name in SCENARIOS for t in targets(scenario(name)[1]).values()]
+    sets += [ImpulseSet.translated_cone(np.array(apex, float), np.array(gens, float))
+             for gens, apex in UNUSUAL_TARGETS.values()]
+    for target in sets:
+        a_mat = np.asarray(target.A, float)
+        g = rng.normal(size=(3000, 3)) * rng.uniform(1e-6, 1e3, size=(3000, 1))
+        g[::9] = 0.0
+        # Rays parallel to a facet, to its tolerance and just beyond it.
+        k = rng.integers(0, len(a_mat), 600)
+        along = np.cross(a_mat[k], rng.normal(size=(600, 3)))
+        g[1::5] = along + a_mat[k] * rng.choice([0.0, 5e-10, 2e-9, -2e-9], (600, 1)) \
+            * np.linalg.norm(along, axis=1, keepdims=True)
+        t_min, t_max = target.ray_intervals(g)
+        meets = _rays_meet(g, target, target_cone(target))
+        assert np.array_equal(meets, t_min <= t_max)
+        assert meets.any() and not meets.all()
+
+
 def test_deadline_stops_the_refinement_with_partial_pieces():
     import time
     problem, result = scenario('egg')

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seating_planner.errors import DegenerateFixtureError, InvalidInputError
-from seating_planner.polyhedra import cone_facets, ImpulseSet
+from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
 
 
 #: Piece statuses, in the order of the integer codes used internally.
@@ -60,6 +60,10 @@ class TargetCone:
         ``(k, 3)`` the facet normals :math:`A_k` of S with :math:`b_k > 0`: every
         impulse of S has :math:`A_k p \ge b_k > 0`, so no ray in the closed
         half-space :math:`A_k x \le 0` meets S.
+    a_t, b, parallel_blocks : numpy.ndarray
+        ``(3, f)`` :math:`A^T`, ``(f, 1)`` b and ``(f, 1)`` bool (the rows that
+        :meth:`ImpulseSet.ray_intervals` treats as blocking a parallel ray), for
+        :func:`_rays_meet`.
 
     """
 
@@ -69,6 +73,9 @@ class TargetCone:
     facets: np.ndarray
     cross_maps: np.ndarray
     blocking: np.ndarray
+    a_t: np.ndarray = None
+    b: np.ndarray = None
+    parallel_blocks: np.ndarray = None
 
 
 def target_cone(target: ImpulseSet) -> TargetCone:
@@ -110,8 +117,34 @@ def target_cone(target: ImpulseSet) -> TargetCone:
                      np.stack([sz, zero, -sx], axis=1),
                      np.stack([-sy, sx, zero], axis=1)])          # (3, g, 3)
     positive = target.b > 1e-9 * scale
+    a_mat, b_vec = np.asarray(target.A, dtype=float), np.asarray(target.b, dtype=float)
     return TargetCone(False, False, gens, facets, maps.reshape(3, 3 * len(gens)),
-                      np.asarray(target.A, dtype=float)[positive])
+                      a_mat[positive], np.ascontiguousarray(a_mat.T), b_vec[:, None],
+                      (b_vec > TOL * (1.0 + np.abs(b_vec)))[:, None])
+
+
+def _rays_meet(g: np.ndarray, target: ImpulseSet, cone: TargetCone) -> np.ndarray:
+    """
+    Return ``t_min <= t_max`` of :meth:`ImpulseSet.ray_intervals` for rays ``g (n, 3)``.
+
+    The same arithmetic (so the same booleans to the last bit), laid out with the
+    facets along the first axis: numpy reduces a short last axis one row at a time.
+    """
+    if cone.a_t is None or not len(cone.b):          # empty, whole-space or origin in S
+        t_min, t_max = target.ray_intervals(g)
+        return t_min <= t_max
+    ag = np.ascontiguousarray((g @ cone.a_t).T)                        # (f, n)
+    gx, gy, gz = g[:, 0], g[:, 1], g[:, 2]
+    tol = TOL * np.sqrt(gx * gx + gy * gy + gz * gz)
+    pos = ag > tol
+    neg = ag < -tol
+    ratio = np.divide(cone.b, ag, out=np.zeros_like(ag), where=pos | neg)
+    lower = np.maximum.reduce(np.where(pos, ratio, -np.inf), axis=0)
+    upper = np.minimum.reduce(np.where(neg, ratio, np.inf), axis=0)
+    meets = np.maximum(lower, 0.0) <= upper
+    if cone.parallel_blocks.any():      # a facet with b > 0 that the ray runs parallel to
+        meets &= ~np.logical_or.reduce(~(pos | neg) & cone.parallel_blocks, axis=0)
+    return meets
 
 
 _PAIR_I, _PAIR_J = np.triu_indices(4, 1)
@@ -269,8 +302,7 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
         return status
     if len(idx) < len(valid):
         rays = rays[idx]
-    t_min, t_max = target.ray_intervals(rays.reshape(-1, 3))          # one matrix product
-    ray_meets = (t_min <= t_max).reshape(len(rays), -1)
+    ray_meets = _rays_meet(rays.reshape(-1, 3), target, cone).reshape(len(rays), -1)
     meets = ray_meets[:, :4].all(axis=1)
     status[idx[meets]] = _IN
     if cone.whole or meets.all():
