@@ -273,9 +273,11 @@ def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, 
             & (check[:, 4:].max(axis=1) <= 1e-9))
 
 
-#: Rows of the ``(k, 8, 3)`` piece rays (cone, then edge rays) that generate the cone of
-#: the clockwise and of the counter-clockwise friction-edge family.
-_EDGE_FAMILIES = np.array([[0, 1, 4, 5], [6, 7, 2, 3]])
+#: The cones a piece is tested with, as rows of its rays: the piece cone (rays 0-3 of
+#: ``(k, 4, 3)`` or ``(k, 8, 3)``) and, with the edge rays (4-7), the cones of the
+#: clockwise and of the counter-clockwise friction-edge family.
+_CONES = {4: np.array([[0, 1, 2, 3]]),
+          8: np.array([[0, 1, 2, 3], [0, 1, 4, 5], [6, 7, 2, 3]])}
 
 
 def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
@@ -302,38 +304,28 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
         return status
     if len(idx) < len(valid):
         rays = rays[idx]
-    ray_meets = _rays_meet(rays.reshape(-1, 3), target, cone).reshape(len(rays), -1)
-    meets = ray_meets[:, :4].all(axis=1)
+    ray_meets = _rays_meet(rays.reshape(-1, 3), target, cone).reshape(rays.shape[:2])
+    meets = ray_meets[:, 0] & ray_meets[:, 1] & ray_meets[:, 2] & ray_meets[:, 3]
     status[idx[meets]] = _IN
     if cone.whole or meets.all():
         return status
-    rest = rays[~meets]
-    m = len(rest)
-    # Candidate cones (rows): the piece cone, and with the edge rays the two edge-family
-    # cones, each only when none of its rays shared with the piece cone meets S.
-    missed = ~ray_meets[~meets]
-    cand = missed[:, :4].all(axis=1)[None]
-    if rest.shape[1] == 8:
-        cand = np.vstack([cand, missed[:, _EDGE_FAMILIES[0]].all(axis=1),
-                          missed[:, _EDGE_FAMILIES[1]].all(axis=1)])
-        rest = np.concatenate([rest[:, :4], rest[:, _EDGE_FAMILIES[0]],
-                               rest[:, _EDGE_FAMILIES[1]]])
-    row = np.flatnonzero(cand.ravel())
-    if not len(row):
-        return status
-    piece = row % m
-    unit = rest[row]
-    unit /= np.sqrt(_dot3(unit, unit))[..., None]
-    out = np.zeros(m, dtype=bool)
+    rest = np.flatnonzero(~meets)
+    unit = rays[rest]
+    unit = unit / np.sqrt(_dot3(unit, unit))[..., None]              # (m, 4 or 8, 3)
+    cones = _CONES[unit.shape[1]]
+    # A cone is a candidate when none of its generators meets S.
+    cand = (~ray_meets[rest][:, cones]).all(axis=2)                   # (m, cones)
+    out = np.zeros(len(rest), dtype=bool)
     # Pieces that a facet of S blocks are out; only the others need a separating plane.
     if len(cone.blocking):
-        blocked = ((unit.reshape(-1, 3) @ cone.blocking.T).reshape(len(unit), 4, -1)
-                   .max(axis=1) <= _DOT_TOL).any(axis=1)
-        out[piece[blocked]] = True
-    left = ~out[piece]
+        behind = (unit.reshape(-1, 3) @ cone.blocking.T <= _DOT_TOL).reshape(
+            unit.shape[0], unit.shape[1], -1)                          # (m, rays, facets)
+        out = (cand & behind[:, cones].all(axis=2).any(axis=2)).any(axis=1)
+    left = cand & ~out[:, None]
     if left.any():
-        separated = _separated_unit(unit[left], cone.generators, cone.facets, OUT_MARGIN,
-                                    cone.cross_maps)
-        out[piece[left][separated]] = True
-    status[idx[~meets][out]] = _OUT
+        piece, which = np.nonzero(left)
+        separated = _separated_unit(unit[piece[:, None], cones[which]], cone.generators,
+                                    cone.facets, OUT_MARGIN, cone.cross_maps)
+        out[piece[separated]] = True
+    status[idx[rest[out]]] = _OUT
     return status
