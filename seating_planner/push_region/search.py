@@ -175,9 +175,8 @@ def _recertified(warm_start: Optional[PushRegionResult], key: tuple, cos: float,
 class _Search:
     """What :func:`_subdivide` found: leaves and visited pieces per level, and counters."""
 
-    # Cached levels: (level, index in the level, status) of the leaves, and the rows of the
-    # flat piece cache (``_PieceLevels.flat``) of every visited piece.
-    leaves: list = field(default_factory=list)
+    # Cached levels: (level, index in the level, row of the flat piece cache
+    # ``_PieceLevels.flat``, status) of the visited pieces, per level.
     visited: list = field(default_factory=list)
     # Beyond the cached levels: (seg, tau0, tau1, status, length) of the leaves and
     # (ctrl, rays, valid, length, status) of the visited pieces, per level.
@@ -216,26 +215,26 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
                                    res)
         found.tests += status.size
         split = status == _UNDECIDED
+        n_split = int(np.count_nonzero(split))
         level += 1
         now = time.perf_counter()
-        out_of_time = deadline is not None and np.any(split) and \
+        out_of_time = deadline is not None and n_split > 0 and \
             now + 2.0 * (now - level_start) > deadline
         level_start = now
-        if level >= MAX_LEVEL or out_of_time or \
-                2 * int(np.count_nonzero(split)) > max_pieces:
+        if level >= MAX_LEVEL or out_of_time or 2 * n_split > max_pieces:
             found.budget_reached = bool(out_of_time)
-            found.cut_short = bool(np.any(split))
+            found.cut_short = n_split > 0
             status[split] = _PARTIAL
             split[:] = False
-        done = ~split
-        if body is None:
-            found.visited.append((rows, status))
-            found.leaves.append((level - 1, index[done], status[done], rows[done]))
+            n_split = 0
+        if body is None:                     # the leaves are the visited pieces not split
+            found.visited.append((level - 1, index, rows, status))
         else:
+            done = ~split
             found.deep_visited.append((body, rays, valid, length, status))
             found.deep_leaves.append((seg[done], t0[done], t1[done], status[done],
                                       length[done]))
-        if not np.any(split):
+        if not n_split:
             break
         if body is None and levels.level(level) is None:   # the first level beyond the cache
             parent = index[split]
@@ -245,7 +244,8 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
             t1 = t0 + 2.0 ** (1 - level)
             split = np.ones(len(parent), dtype=bool)
         if body is None:
-            index = np.concatenate([2 * index[split], 2 * index[split] + 1])
+            left = 2 * index[split]
+            index = np.concatenate([left, left + 1])
         else:                                # split here (all deeper levels are uncached too)
             left, right = bezier_split(body[split], 0.5)
             body = np.concatenate([left, right])
@@ -292,8 +292,10 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
 
 def _merged_pieces(levels, found: _Search) -> Tuple[Tuple[RegionPiece, ...], list]:
     """Return the leaves as region pieces, neighbours of one status merged, and the totals."""
-    index, l_st, rows = (np.concatenate([leaf[i] for leaf in found.leaves]) for i in (1, 2, 3))
-    level = np.repeat([leaf[0] for leaf in found.leaves], [len(leaf[1]) for leaf in found.leaves])
+    index, rows, l_st = (np.concatenate([v[i] for v in found.visited]) for i in (1, 2, 3))
+    level = np.repeat([v[0] for v in found.visited], [len(v[1]) for v in found.visited])
+    leaf = l_st != _UNDECIDED
+    index, rows, l_st, level = index[leaf], rows[leaf], l_st[leaf], level[leaf]
     # Piece k of a level L spans [k 2^-L, (k + 1) 2^-L] of its segment (exact in binary).
     l_seg = index >> level
     k = (index - (l_seg << level)).astype(float)
@@ -319,7 +321,7 @@ def _merged_pieces(levels, found: _Search) -> Tuple[Tuple[RegionPiece, ...], lis
 
 def _region_tree(key: tuple, levels, found: _Search) -> RegionTree:
     """Return the visited pieces of every level as a read-only tree for a later warm start."""
-    rows, codes = (np.concatenate(x) for x in zip(*found.visited))
+    rows, codes = (np.concatenate([v[i] for v in found.visited]) for i in (2, 3))
     flat = levels.flat()
     ctrl, rays, valid, lengths = (x[rows] for x in flat[:4])
     if found.deep_visited:
