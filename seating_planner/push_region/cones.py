@@ -33,8 +33,13 @@ OUT_MARGIN = 1e-7
 _DOT_TOL = 1e-12
 
 
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Norms over the last axis: the arithmetic of :func:`numpy.linalg.norm`, less overhead."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    norm = _norms(v)[..., None]
     return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
 
 
@@ -98,9 +103,9 @@ def target_cone(target: ImpulseSet) -> TargetCone:
     if float(target.margin(np.zeros(3))) > 1e-9 * scale:
         return TargetCone(False, True, none, none, np.zeros((3, 0)), none)
     verts = np.asarray(target.vertices, dtype=float).reshape(-1, 3)
-    big = np.linalg.norm(verts, axis=1) > 1e-12 * scale
+    big = _norms(verts) > 1e-12 * scale
     gens = _unit(np.vstack([verts[big], np.asarray(target.generators, float).reshape(-1, 3)]))
-    gens = gens[np.linalg.norm(gens, axis=1) > 0]
+    gens = gens[_norms(gens) > 0]
     try:
         facets = cone_facets(gens)
     except DegenerateFixtureError:
@@ -110,12 +115,12 @@ def target_cone(target: ImpulseSet) -> TargetCone:
         pairs = pairs[np.linalg.norm(pairs, axis=1) > 0]
         facets = np.vstack([pairs, -pairs])
         facets = facets[np.all(facets @ gens.T >= -_DOT_TOL, axis=1)]
-    zero = np.zeros(len(gens))
     sx, sy, sz = gens.T
     # Row k of the map of s: the k-th component of c contributes to c x s.
-    maps = np.stack([np.stack([zero, -sz, sy], axis=1),
-                     np.stack([sz, zero, -sx], axis=1),
-                     np.stack([-sy, sx, zero], axis=1)])          # (3, g, 3)
+    maps = np.zeros((3, len(gens), 3))
+    maps[0, :, 1], maps[0, :, 2] = -sz, sy
+    maps[1, :, 0], maps[1, :, 2] = sz, -sx
+    maps[2, :, 0], maps[2, :, 1] = -sy, sx
     positive = target.b > 1e-9 * scale
     a_mat, b_vec = np.asarray(target.A, dtype=float), np.asarray(target.b, dtype=float)
     return TargetCone(False, False, gens, facets, maps.reshape(3, 3 * len(gens)),

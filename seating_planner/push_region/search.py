@@ -313,8 +313,9 @@ def _merged_pieces(levels, found: _Search) -> Tuple[Tuple[RegionPiece, ...], lis
     end = np.concatenate([begin[1:], [len(l_seg)]]) - 1
     m_seg, m_t0, m_t1, m_st = l_seg[begin], l_t0[begin], l_t1[end], l_st[begin]
     m_len = np.add.reduceat(l_len, begin)
-    pieces = tuple(RegionPiece(int(s), float(a), float(b), STATUSES[int(c)], float(ell))
-                   for s, a, b, c, ell in zip(m_seg, m_t0, m_t1, m_st, m_len))
+    pieces = tuple(RegionPiece(s, a, b, STATUSES[c], ell) for s, a, b, c, ell in
+                   zip(m_seg.tolist(), m_t0.tolist(), m_t1.tolist(), m_st.tolist(),
+                       m_len.tolist()))
     totals = [float(np.sum(m_len[m_st == code])) for code in (_IN, _OUT, _PARTIAL)]
     return pieces, totals
 
