@@ -304,14 +304,14 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
     if cone.empty:
         status[valid] = _OUT
         return status
-    idx = np.flatnonzero(valid)
-    if not len(idx):
+    if not valid.all():
+        idx = np.flatnonzero(valid)
+        sub = _classify(rays[idx], np.ones(len(idx), dtype=bool), target, cone)
+        status[idx] = sub
         return status
-    if len(idx) < len(valid):
-        rays = rays[idx]
     ray_meets = _rays_meet(rays.reshape(-1, 3), target, cone).reshape(rays.shape[:2])
     meets = ray_meets[:, 0] & ray_meets[:, 1] & ray_meets[:, 2] & ray_meets[:, 3]
-    status[idx[meets]] = _IN
+    status[meets] = _IN
     if cone.whole or meets.all():
         return status
     rest = np.flatnonzero(~meets)
@@ -332,5 +332,5 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
         separated = _separated_unit(unit[piece[:, None], cones[which]], cone.generators,
                                     cone.facets, OUT_MARGIN, cone.cross_maps)
         out[piece[separated]] = True
-    status[idx[rest[out]]] = _OUT
+    status[rest[out]] = _OUT
     return status
