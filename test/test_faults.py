@@ -397,10 +397,13 @@ def test_long_computations_are_refused_or_capped_and_the_node_keeps_answering():
                 Parameter('part.boundary.points', value=rh.yaml_parameters()[
                     'part.boundary.points']),
                 Parameter('part.boundary.max_segments', value=1000)]).successful
-            # a pushing region that would take about 25 s to refine stops at the budget; a
-            # second request queued behind it is answered too
+            # a pushing region that takes about 30 times the budget to refine (30 ms, at the
+            # smallest resolution) stops at the budget; a second request queued behind it is
+            # answered too.  (Before issue 12's edge-family certificate, pusher friction 0.3
+            # took 25 s; now it is decided in one level, so the budget is made small instead.)
             assert node.set_parameters_atomically([
-                Parameter('pusher.friction', value=0.3),
+                Parameter('pusher.friction', value=0.1),
+                Parameter('push_region.time_budget', value=1e-3),
                 Parameter('push_region.resolution', value=MIN_RESOLUTION)]).successful
             futures = [plan.call_async(request()), plan.call_async(request())]
             start = time.monotonic()
@@ -411,12 +414,13 @@ def test_long_computations_are_refused_or_capped_and_the_node_keeps_answering():
                 answer = future.result()
                 assert answer.status in (PlanSeating.Response.STATUS_OK,
                                          PlanSeating.Response.STATUS_NO_PUSH_REGION)
-                assert 'planning time budget of 1 s reached: partial result' in answer.message
+                assert 'planning time budget of 0.001 s reached: partial result' in answer.message
                 assert answer.time_budget_reached
                 assert answer.planning_time < 2.5, answer.planning_time
             assert elapsed < 6.0, elapsed
             assert node.set_parameters_atomically([
                 Parameter('pusher.friction', value=0.0),
+                Parameter('push_region.time_budget', value=1.0),
                 Parameter('push_region.resolution', value=0.01)]).successful
             assert_same_answer(rh.call(executor, plan, request()), DEMO)
 
