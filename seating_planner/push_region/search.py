@@ -6,6 +6,7 @@ The push-region search (paper §5): classify pieces level by level, split the un
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
 import time
 from typing import Optional, Tuple
@@ -278,8 +279,8 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
            and levels.level(level + depth + 1) is not None):
         depth += 1
     _, rays, valid, length, offsets = levels.flat()
-    rows = np.concatenate([offsets[level + d] + ((index[:, None] << d) + np.arange(2 ** d)).ravel()
-                           for d in range(depth + 1)])
+    scale, shift = _descendants(offsets, level, depth)
+    rows = (index[:, None] * scale + shift).ravel()
     if found.known is None or len(found.known) < len(valid):
         known = np.full(len(valid), -1)
         if found.known is not None:
@@ -288,6 +289,22 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
     found.known[rows] = _final_status(_rotate_rays(rays[rows], cos, sin), valid[rows],
                                       length[rows], target, cone, res)
     return level + depth
+
+
+@functools.lru_cache(maxsize=256)
+def _descendants(offsets: tuple, level: int, depth: int) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return ``(scale, shift)`` locating the descendants of pieces in the flat piece cache.
+
+    Piece i of ``level`` and its descendants down to ``depth`` levels deeper are the
+    rows ``i * scale + shift`` (the piece, then its descendants level by level).
+    """
+    d = np.concatenate([np.full(2 ** k, k) for k in range(depth + 1)])
+    j = np.concatenate([np.arange(2 ** k) for k in range(depth + 1)])
+    shift = np.asarray(offsets)[level + d] + j
+    for arr in (d, shift):
+        arr.setflags(write=False)
+    return (2 ** d)[None, :], shift[None, :]
 
 
 def _merged_pieces(levels, found: _Search) -> Tuple[Tuple[RegionPiece, ...], list]:
