@@ -2,8 +2,9 @@
 Cone tests of the push-region search: does a piece's wrench cone meet the target set.
 
 Certificates for *in* (every ray of the cone meets S) and *out* (an exact separating
-plane, or a facet that no ray can cross), batched over the pieces of a level. The proofs:
-doc/theory.md (push_region).
+plane, or a facet that no ray can cross, for the piece cone or for the cone of one
+friction-edge family), batched over the pieces of a level. The proofs: doc/theory.md
+(push_region).
 """
 
 from dataclasses import dataclass
@@ -11,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seating_planner.errors import DegenerateFixtureError, InvalidInputError
-from seating_planner.polyhedra import cone_facets, ImpulseSet
+from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
 
 
 #: Piece statuses, in the order of the integer codes used internally.
@@ -32,8 +33,13 @@ OUT_MARGIN = 1e-7
 _DOT_TOL = 1e-12
 
 
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Norms over the last axis: the arithmetic of :func:`numpy.linalg.norm`, less overhead."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    norm = _norms(v)[..., None]
     return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
 
 
@@ -59,6 +65,10 @@ class TargetCone:
         ``(k, 3)`` the facet normals :math:`A_k` of S with :math:`b_k > 0`: every
         impulse of S has :math:`A_k p \ge b_k > 0`, so no ray in the closed
         half-space :math:`A_k x \le 0` meets S.
+    a_t, b, parallel_blocks : numpy.ndarray
+        ``(3, f)`` :math:`A^T`, ``(f, 1)`` b and ``(f, 1)`` bool (the rows that
+        :meth:`ImpulseSet.ray_intervals` treats as blocking a parallel ray), for
+        :func:`_rays_meet`.
 
     """
 
@@ -68,6 +78,9 @@ class TargetCone:
     facets: np.ndarray
     cross_maps: np.ndarray
     blocking: np.ndarray
+    a_t: np.ndarray = None
+    b: np.ndarray = None
+    parallel_blocks: np.ndarray = None
 
 
 def target_cone(target: ImpulseSet) -> TargetCone:
@@ -106,8 +119,10 @@ def target_cone(target: ImpulseSet) -> TargetCone:
         pairs = pairs[np.linalg.norm(pairs, axis=1) > 0]
         facets = np.vstack([pairs, -pairs])
         facets = facets[np.all(facets @ gens.T >= -_DOT_TOL, axis=1)]
+    a_mat = np.asarray(target.A, dtype=float)
     return TargetCone(False, False, gens, facets, _cross_maps(gens),
-                      np.asarray(target.A, dtype=float)[b_vec > 1e-9 * scale])
+                      a_mat[b_vec > 1e-9 * scale], np.ascontiguousarray(a_mat.T), b_vec[:, None],
+                      (b_vec > TOL * (1.0 + np.abs(b_vec)))[:, None])
 
 
 #: Row k of the map of s (k-th component of c in c x s), as columns of [0, s, -s]:
@@ -125,6 +140,30 @@ def _cross_maps(gens: np.ndarray) -> np.ndarray:
     """
     signed = np.concatenate([np.zeros((len(gens), 1)), gens, -gens], axis=1)    # (g, 7)
     return signed[:, _CROSS_COLUMNS].transpose(1, 0, 2).reshape(3, 3 * len(gens))
+
+
+def _rays_meet(g: np.ndarray, target: ImpulseSet, cone: TargetCone) -> np.ndarray:
+    """
+    Return ``t_min <= t_max`` of :meth:`ImpulseSet.ray_intervals` for rays ``g (n, 3)``.
+
+    The same arithmetic (so the same booleans to the last bit), laid out with the
+    facets along the first axis: numpy reduces a short last axis one row at a time.
+    """
+    if cone.a_t is None or not len(cone.b):          # empty, whole-space or origin in S
+        t_min, t_max = target.ray_intervals(g)
+        return t_min <= t_max
+    ag = np.ascontiguousarray((g @ cone.a_t).T)                        # (f, n)
+    gx, gy, gz = g[:, 0], g[:, 1], g[:, 2]
+    tol = TOL * np.sqrt(gx * gx + gy * gy + gz * gz)
+    pos = ag > tol
+    neg = ag < -tol
+    ratio = np.divide(cone.b, ag, out=np.zeros_like(ag), where=pos | neg)
+    lower = np.maximum.reduce(np.where(pos, ratio, -np.inf), axis=0)
+    upper = np.minimum.reduce(np.where(neg, ratio, np.inf), axis=0)
+    meets = np.maximum(lower, 0.0) <= upper
+    if cone.parallel_blocks.any():      # a facet with b > 0 that the ray runs parallel to
+        meets &= ~np.logical_or.reduce(~(pos | neg) & cone.parallel_blocks, axis=0)
+    return meets
 
 
 _PAIR_I, _PAIR_J = np.triu_indices(4, 1)
@@ -253,32 +292,59 @@ def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, 
             & (check[:, 4:].max(axis=1) <= 1e-9))
 
 
+#: The cones a piece is tested with, as rows of its rays: the piece cone (rays 0-3 of
+#: ``(k, 4, 3)`` or ``(k, 8, 3)``) and, with the edge rays (4-7), the cones of the
+#: clockwise and of the counter-clockwise friction-edge family.
+_CONES = {4: np.array([[0, 1, 2, 3]]),
+          8: np.array([[0, 1, 2, 3], [0, 1, 4, 5], [6, 7, 2, 3]])}
+
+
 def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
               cone: TargetCone) -> np.ndarray:
-    """Status codes (in / out / undecided) of pieces with cones ``rays (k, 4, 3)``."""
+    """
+    Status codes (in / out / undecided) of pieces with cones ``rays``.
+
+    ``rays`` is ``(k, 4, 3)``, the piece cones, or ``(k, 8, 3)``, the piece
+    cones followed by their edge rays (pusher friction; see
+    :meth:`seating_planner.push_region.pieces._PieceLevels.pieces`).  *In*: the
+    four rays of the piece cone meet S.  *Out*: the piece cone, or (with the
+    edge rays) the cone of one friction-edge family, meets cone(S) only at the
+    origin or lies behind a blocking facet of S.  The separating-plane test
+    runs only on cones none of whose generators meets S (a generator in S
+    lies in cone(S); :data:`OUT_MARGIN` keeps the two exclusive) and only for
+    the pieces that no facet blocks.
+    """
     status = np.full(rays.shape[0], _UNDECIDED, dtype=int)
     if cone.empty:
         status[valid] = _OUT
         return status
-    idx = np.flatnonzero(valid)
-    if not len(idx):
+    if not valid.all():
+        idx = np.flatnonzero(valid)
+        sub = _classify(rays[idx], np.ones(len(idx), dtype=bool), target, cone)
+        status[idx] = sub
         return status
-    if len(idx) < len(valid):
-        rays = rays[idx]
-    t_min, t_max = target.ray_intervals(rays.reshape(-1, 3))          # one matrix product
-    meets = (t_min <= t_max).reshape(-1, 4).all(axis=1)
-    status[idx[meets]] = _IN
-    if not cone.whole and not meets.all():
-        rest = rays[~meets]
-        unit = rest / np.sqrt(_dot3(rest, rest))[..., None]
-        # Pieces that a facet of S blocks are out; only the others need a separating plane.
-        if len(cone.blocking):
-            out = ((unit.reshape(-1, 3) @ cone.blocking.T).reshape(len(unit), 4, -1)
-                   .max(axis=1) <= _DOT_TOL).any(axis=1)
-        else:
-            out = np.zeros(len(unit), dtype=bool)
-        if not out.all():
-            out[~out] = _separated_unit(unit[~out], cone.generators, cone.facets, OUT_MARGIN,
-                                        cone.cross_maps)
-        status[idx[~meets][out]] = _OUT
+    ray_meets = _rays_meet(rays.reshape(-1, 3), target, cone).reshape(rays.shape[:2])
+    meets = ray_meets[:, 0] & ray_meets[:, 1] & ray_meets[:, 2] & ray_meets[:, 3]
+    status[meets] = _IN
+    if cone.whole or meets.all():
+        return status
+    rest = np.flatnonzero(~meets)
+    unit = rays[rest]
+    unit = unit / np.sqrt(_dot3(unit, unit))[..., None]              # (m, 4 or 8, 3)
+    cones = _CONES[unit.shape[1]]
+    # A cone is a candidate when none of its generators meets S.
+    cand = (~ray_meets[rest][:, cones]).all(axis=2)                   # (m, cones)
+    out = np.zeros(len(rest), dtype=bool)
+    # Pieces that a facet of S blocks are out; only the others need a separating plane.
+    if len(cone.blocking):
+        behind = (unit.reshape(-1, 3) @ cone.blocking.T <= _DOT_TOL).reshape(
+            unit.shape[0], unit.shape[1], -1)                          # (m, rays, facets)
+        out = (cand & behind[:, cones].all(axis=2).any(axis=2)).any(axis=1)
+    left = cand & ~out[:, None]
+    if left.any():
+        piece, which = np.nonzero(left)
+        separated = _separated_unit(unit[piece[:, None], cones[which]], cone.generators,
+                                    cone.facets, OUT_MARGIN, cone.cross_maps)
+        out[piece[separated]] = True
+    status[rest[out]] = _OUT
     return status
