@@ -572,6 +572,36 @@ def test_warm_start_is_refused_where_the_partition_changes():
     assert changed >= 1 and warm_count <= steps - changed
 
 
+def test_a_failed_warm_start_seeds_the_search_and_changes_nothing(monkeypatch):
+    """The statuses a failed re-certification found are not classified again."""
+    import seating_planner.push_region.search as search_module
+    classified = []
+    original = search_module._classify_ahead
+
+    def counting(levels, level, index, *args):
+        before = args[-1].known
+        before = 0 if before is None else int(np.count_nonzero(before >= 0))
+        result = original(levels, level, index, *args)
+        classified.append(int(np.count_nonzero(args[-1].known >= 0)) - before)
+        return result
+    monkeypatch.setattr(search_module, '_classify_ahead', counting)
+    base = np.array(SCENARIOS['egg'].__defaults__[0], dtype=float)
+    first = _region_at('egg', tuple(base), 'seating')
+    for step in ((0.01, -0.005, 0.02), (-0.01, 0.01, -0.02), (0.005, 0.01, 0.03)):
+        pose = tuple(base + step)
+        classified.clear()
+        cold = _region_at('egg', pose, 'seating')
+        cold_work = sum(classified)
+        classified.clear()
+        seeded = _region_at('egg', pose, 'seating', warm=first)
+        assert not seeded.warm_started           # the partition changed: searched again
+        assert seeded.pieces == cold.pieces
+        assert (seeded.cone_tests, seeded.levels) == (cold.cone_tests, cold.levels)
+        for name in ('status', 'rows', 'length'):
+            assert np.array_equal(getattr(seeded.tree, name), getattr(cold.tree, name))
+        assert sum(classified) < cold_work       # the seed spared classifications
+
+
 def test_warm_start_needs_the_same_subdivision_parameters():
     pose = (0.1, 0.05, 0.1)
     first = _region_at('rectangle', pose, 'seating')

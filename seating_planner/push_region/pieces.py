@@ -237,6 +237,11 @@ class RegionTree:
     status : numpy.ndarray
         ``(k,)`` int: the final status code of each leaf (in / out / partial)
         and the undecided code for the pieces that were split.
+    rows : numpy.ndarray, optional
+        ``(m,)`` rows of the memoised piece cache (:meth:`_PieceLevels.flat`) of
+        the first ``m`` pieces (those of the cached levels; the others were
+        built beyond them): where a failed warm start's statuses seed the
+        search from scratch.
 
     """
 
@@ -246,6 +251,7 @@ class RegionTree:
     valid: np.ndarray
     length: np.ndarray
     status: np.ndarray
+    rows: Optional[np.ndarray] = None
 
 
 def _rotate_rays(rays: np.ndarray, cos: float, sin: float) -> np.ndarray:

@@ -126,11 +126,11 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     if cone is None:
         cone = target_cone(target)
     key = (boundary, float(pusher_friction), res, int(max_pieces))
-    again = _recertified(warm_start, key, cos, sin, target, cone, res, start)
+    again, seed = _recertified(warm_start, key, cos, sin, target, cone, res, start)
     if again is not None:
         return again
     search = _subdivide(boundary, float(pusher_friction), cos, sin, target, cone, res,
-                        int(max_pieces), deadline)
+                        int(max_pieces), deadline, seed)
     levels = _piece_levels(boundary, float(pusher_friction))
     pieces, totals = _merged_pieces(levels, search)
     tree = None if search.cut_short else _region_tree(key, levels, search)
@@ -156,20 +156,27 @@ def _checked_resolution(resolution, max_pieces) -> float:
 
 def _recertified(warm_start: Optional[PushRegionResult], key: tuple, cos: float, sin: float,
                  target: ImpulseSet, cone: TargetCone, res: float,
-                 start: float) -> Optional[PushRegionResult]:
-    """Return ``warm_start`` re-certified at this pose in one batch, or None (search again)."""
+                 start: float) -> Tuple[Optional[PushRegionResult], Optional[tuple]]:
+    """
+    Return ``(warm_start re-certified at this pose, None)``, or ``(None, seed)``: search again.
+
+    The seed, ``(rows, statuses)`` of the tree's pieces of the cached levels at this
+    pose (or None), spares the search from scratch classifying them a second time: a
+    piece's status does not depend on the batch it is classified in.
+    """
     tree = None if warm_start is None else warm_start.tree
     if tree is None or tree.key != key:
-        return None
+        return None, None
     status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
                            target, cone, res)
     if not np.array_equal(status, tree.status):
-        return None
+        rows = tree.rows
+        return None, None if rows is None else (rows, status[:len(rows)])
     return PushRegionResult(
         pieces=warm_start.pieces, cone_tests=warm_start.cone_tests,
         levels=warm_start.levels, elapsed=time.perf_counter() - start,
         in_length=warm_start.in_length, out_length=warm_start.out_length,
-        partial_length=warm_start.partial_length, warm_started=True, tree=tree)
+        partial_length=warm_start.partial_length, warm_started=True, tree=tree), None
 
 
 @dataclass
@@ -192,23 +199,33 @@ class _Search:
 
 def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: float,
                target: ImpulseSet, cone: TargetCone, res: float, max_pieces: int,
-               deadline: Optional[float]) -> _Search:
-    """Classify level by level from the whole segments, splitting the undecided pieces."""
+               deadline: Optional[float], seed: Optional[tuple] = None) -> _Search:
+    """
+    Classify level by level from the whole segments, splitting the undecided pieces.
+
+    ``seed``: ``(rows, statuses)`` of pieces of the piece cache already classified at
+    this pose and target (:func:`_recertified`); a level all of whose pieces are
+    among them is not classified again.
+    """
     levels = _piece_levels(boundary, pusher_friction)
     n = boundary.n_segments
     index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
     body = None                              # beyond the cached levels: the pieces themselves
     seg = t0 = t1 = None                     # and their segments and parameter intervals
     found = _Search()
+    if seed is not None:
+        found.known = np.full(len(levels.flat()[2]), -1)
+        found.known[seed[0]] = seed[1]
     covered = -1                             # deepest level classified ahead
     level = 0
     level_start = time.perf_counter()
     while True:
         if body is None:
-            if level > covered:
+            rows = levels.flat()[-1][level] + index
+            if level > covered and (found.known is None or rows.max() >= len(found.known)
+                                    or (found.known[rows] < 0).any()):
                 covered = _classify_ahead(levels, level, index, cos, sin, target, cone, res,
                                           found)
-            rows = levels.flat()[-1][level] + index
             status = found.known[rows]
         else:
             rays, valid, length = levels.pieces(body)
@@ -346,6 +363,7 @@ def _region_tree(key: tuple, levels, found: _Search) -> RegionTree:
         deep = [np.concatenate(x) for x in zip(*found.deep_visited)]
         ctrl, rays, valid, lengths, codes = (np.concatenate([a, b]) for a, b in
                                              zip((ctrl, rays, valid, lengths, codes), deep))
-    for arr in (ctrl, rays, valid, lengths, codes):
+    for arr in (ctrl, rays, valid, lengths, codes, rows):
         arr.setflags(write=False)
-    return RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths, status=codes)
+    return RegionTree(key=key, ctrl=ctrl, rays=rays, valid=valid, length=lengths, status=codes,
+                      rows=rows)
