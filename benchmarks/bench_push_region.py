@@ -12,7 +12,8 @@ perimeter it compares, in the same run:
   (:func:`sample_push_region`): wall time and number of point tests;
 * the whole plan: seating set (with the stable sets) + region + ranking.
 
-Targets: at least 5x fewer tests than sampling, whole plan under 20 ms.  Run
+Targets: at least 5x fewer tests than sampling and less time than the vectorised point
+tests alone (issue 12), at both pusher frictions; whole plan under 20 ms.  Run
 with ``make bench`` or ``.venv/bin/python benchmarks/bench_push_region.py``
 (``--profile`` adds a cProfile listing of the plan).
 """
@@ -101,8 +102,10 @@ def run(label: str, problem) -> bool:
         print(f'{mu:9.2f} {"  of which point tests":<22} {sampled.tests:6d} '
               f'{t_tests * 1e3:10.3f}')
         print(f'{"":9} {"tests ratio":<22} {ratio:6.2f}  (target >= 5; levels {region.levels})')
-        if mu == 0.0:
-            ok &= ratio >= 5.0
+        speed = t_region / t_tests
+        print(f'{"":9} {"time / point tests":<22} {speed:6.2f}  (issue 12 target < 1: '
+              f'{"met" if speed < 1 else "NOT met"})')
+        ok &= ratio >= 5.0 and speed < 1.0
 
     def plan():
         result = compute_seating_set(problem)
