@@ -245,7 +245,9 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     """
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
-    tangents = rot90(normals)
+    tangents = np.empty(normals.shape)          # rot90(normals), without np.stack
+    tangents[:, 0] = -normals[:, 1]
+    tangents[:, 1] = normals[:, 0]
     if dof == 3:
         # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
         # depend on the layout in their last bits.
@@ -366,7 +368,9 @@ def build_model(problem: Problem) -> DiscreteModel:
     psi = np.array([c.gap for c in contacts])
     nu = np.array(part.velocity)
     # G = [W_n W_f]: the top-left blocks of B are G^T M^-1 G, the top of P is G^T M^-1.
-    g_mat = np.hstack([w_n, w_f])
+    g_mat = np.empty((dof, 3 * nc))                  # [W_n W_f], as np.hstack makes it
+    g_mat[:, :nc] = w_n
+    g_mat[:, nc:] = w_f
     g_m_inv = g_mat.T @ m_inv
     n3 = 3 * nc
     b_mat = np.zeros((4 * nc, 4 * nc))

@@ -458,15 +458,14 @@ class MinEffortSolver:
             raise SolverError('the impulse set is empty: no least-effort impulse')
         a_mat = np.asarray(impulse_set.A, dtype=float)
         b_vec = np.asarray(impulse_set.b, dtype=float)
-        inv_mass = 1.0 / np.asarray(mass_matrix, dtype=float).diagonal()
-        m_inv = np.diag(inv_mass)
+        key, m_inv = _inverse_mass(np.asarray(mass_matrix, dtype=float).diagonal().tobytes())
         if not len(b_vec):
             x = np.zeros(a_mat.shape[1])
             x.setflags(write=False)
             return MinEffortResult(impulse=x, cost=0.0, status='solved (no constraint)',
                                    iterations=0, residual=0.0, warm_started=False,
                                    solve_time=time.perf_counter() - start)
-        key = (a_mat.shape, tuple(inv_mass.tolist()))
+        key = (a_mat.shape, key)
         warm = self._solver is not None and self._shape == key
         if warm:
             # The facet normals depend on the contact points and normals only, not on
@@ -485,7 +484,8 @@ class MinEffortSolver:
                                eps_abs=self._eps, eps_rel=self._eps, polishing=True,
                                max_iter=self._max_iter, verbose=False, warm_starting=True)
             self._shape = key
-        self._a = a_mat.copy()
+        # The sets' arrays are read-only: keep a reference, copy only a writable one.
+        self._a = a_mat.copy() if a_mat.flags.writeable else a_mat
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         x = np.array(res.x, dtype=float)
@@ -517,6 +517,20 @@ class MinEffortSolver:
             impulse=x, cost=float(x @ m_inv @ x), status=status,
             iterations=int(res.info.iter), residual=residual, warm_started=warm,
             solve_time=time.perf_counter() - start)
+
+
+@functools.lru_cache(maxsize=64)
+def _inverse_mass(diagonal: bytes) -> Tuple[Tuple[float, ...], np.ndarray]:
+    """
+    Return the diagonal of :math:`M^{-1}` as a tuple (the solver's key) and M^{-1}, read-only.
+
+    ``diagonal`` is the bytes of the float diagonal of M; the pair depends on the
+    part only, so it is memoised (a node replans the same part at every pose).
+    """
+    inv_mass = 1.0 / np.frombuffer(diagonal, dtype=float)
+    m_inv = np.diag(inv_mass)
+    m_inv.setflags(write=False)
+    return tuple(inv_mass.tolist()), m_inv
 
 
 def least_distance_impulse(a_mat: np.ndarray, b_vec: np.ndarray,
