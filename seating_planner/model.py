@@ -473,7 +473,7 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
 
     """
     from seating_planner.errors import GeometryError
-    from seating_planner.geometry import fixel_contacts
+    from seating_planner.geometry.raycast import trusted_fixel_contacts
 
     if part.boundary is None:
         raise GeometryError('fixels need the part boundary', field='part.boundary')
@@ -482,12 +482,11 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
         raise InvalidInputError('no fixels given', field='fixels')
     positions = np.array([f.position for f in fixels])
     normals = np.array([f.normal for f in fixels])
-    now = fixel_contacts(part.boundary, part.pose, positions, normals)
+    # Fixels are validated (finite positions, unit normals): the ray cast trusts them.
+    points, gaps = trusted_fixel_contacts(part.boundary, part.pose, positions, normals)
     seated, contact_normals = _fixture_contacts(
         part.boundary, positions.tobytes(), normals.tobytes())
-    points = now.r
     points.setflags(write=False)
-    gaps = now.gaps.tolist()
     contacts = tuple(
         Contact._trusted(points[i], contact_normals[i], gaps[i], fixels[i].friction,
                          seated[i], f'fixels[{i}]')

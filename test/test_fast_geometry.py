@@ -2,7 +2,8 @@
 The plain-float and in-place paths of the scenario and model stages agree bit for bit.
 
 ``_cast_polygon`` (plain-float polygon ray cast) against the batched ``_cast``;
-``fixel_contacts`` on its plain path against its batched path; the trusted contacts
+``fixel_contacts`` on its plain path against its batched path, and against the trusted
+cast of validated fixels (values and errors); the trusted contacts
 of ``problem_from_fixels`` against the public ``Contact`` constructor; ``build_model``
 against the block-matrix construction it replaced (kept here as the reference); the
 plain-float range test of ``check_limits`` names the field the per-field checks name.
@@ -158,6 +159,39 @@ def test_fixel_contacts_errors_equal_on_both_paths(monkeypatch, pose, normals):
             fixel_contacts(rectangle, pose, positions, normals)
     assert plain.value.field == batched.value.field == 'fixels[1]'
     assert str(plain.value) == str(batched.value)
+
+
+def test_trusted_fixel_contacts_equal_the_checked_ones(monkeypatch):
+    rng = np.random.default_rng(5)
+    compared = 0
+    for trial in range(200):
+        boundary = _random_polygon(rng)
+        k = int(rng.integers(1, 4))
+        seg = rng.integers(boundary.n_segments, size=k)
+        tau = rng.choice([0.0, 0.5, rng.uniform()], size=k)
+        fixels = [Fixel(p, n) for p, n in zip(
+            boundary.evaluate(seg, tau) - rng.choice([0.0, 0.1], size=(k, 1))
+            * boundary.inward_normal(seg, tau), boundary.inward_normal(seg, tau))]
+        positions = np.array([f.position for f in fixels])
+        normals = np.array([f.normal for f in fixels])
+        pose = Part(1.0, pose=rng.uniform(-0.05, 0.05, 3) * (trial % 2)).pose
+        for cutoff in (raycast.PLAIN_CAST_SEGMENTS, 0):       # plain and batched casts
+            with monkeypatch.context() as patch:
+                patch.setattr(raycast, 'PLAIN_CAST_SEGMENTS', cutoff)
+                try:
+                    checked = fixel_contacts(boundary, pose, positions, normals)
+                except GeometryError as exc:
+                    with pytest.raises(GeometryError) as trusted_exc:
+                        raycast.trusted_fixel_contacts(boundary, pose, positions, normals)
+                    assert (trusted_exc.value.field, str(trusted_exc.value)) == \
+                        (exc.field, str(exc))
+                    continue
+                r, gaps = raycast.trusted_fixel_contacts(boundary, pose, positions, normals)
+            assert r.shape == checked.r.shape and r.tobytes() == checked.r.tobytes()
+            assert all(type(g) is float for g in gaps)
+            assert _bits(gaps) == checked.gaps.tobytes()
+            compared += 1
+    assert compared >= 150
 
 
 def _contact_fields(contact):

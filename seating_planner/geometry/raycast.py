@@ -15,7 +15,7 @@ import numpy.typing as npt
 from seating_planner.errors import GeometryError, InvalidInputError
 from seating_planner.geometry.bezier import (
     _bernstein_scalar, _roots_unit_interval, bezier_eval, RELATIVE_TOLERANCE)
-from seating_planner.geometry.frames import cross2, pose_matrix, to_fixture
+from seating_planner.geometry.frames import _rotation, cross2, pose_matrix, to_fixture
 
 if TYPE_CHECKING:  # pragma: no cover
     from seating_planner.geometry.boundary import Boundary
@@ -381,7 +381,38 @@ def fixel_contacts(boundary: 'Boundary', pose: npt.ArrayLike, positions: npt.Arr
     if k == 0:
         empty = np.zeros((0, 2))
         return FixelGeometry(np.zeros(0), empty, empty, np.zeros(0, int), np.zeros(0))
-    unit = nrm / length[:, None]
+    points, gaps, seg, tau = _cast_fixels(boundary, pose, rot, trans, pos, nrm / length[:, None])
+    return FixelGeometry(gaps=np.array(gaps), points=points, r=points - trans,
+                         segments=np.array(seg), taus=np.array(tau))
+
+
+def trusted_fixel_contacts(boundary: 'Boundary', pose: np.ndarray, positions: np.ndarray,
+                           normals: np.ndarray) -> Tuple[np.ndarray, list]:
+    """
+    Return ``r`` and the gaps (a list) of :func:`fixel_contacts` for validated fixels.
+
+    For :func:`seating_planner.model.problem_from_fixels`: ``pose`` a validated
+    part pose, ``positions`` and ``normals`` float ``(k, 2)``, ``k >= 1``, stacked
+    from :class:`seating_planner.model.Fixel` (finite, unit normals), so the checks
+    of the inputs are skipped; the arithmetic, and so every value, is the same.
+    The errors of a miss or a penetration are raised as there.
+    """
+    length = np.sqrt((normals * normals).sum(axis=1))
+    trans = pose[:2].copy()
+    points, gaps, _, _ = _cast_fixels(boundary, pose, _rotation(float(pose[2])), trans,
+                                      positions, normals / length[:, None])
+    return points - trans, gaps
+
+
+def _cast_fixels(boundary: 'Boundary', pose: npt.ArrayLike, rot: np.ndarray, trans: np.ndarray,
+                 pos: np.ndarray, unit: np.ndarray) -> Tuple[np.ndarray, list, list, list]:
+    """
+    Cast the fixels' unit normal rays at the part placed by ``rot``, ``trans``.
+
+    Returns the hit points (fixture frame) and the gaps, segments and local
+    parameters of the hits (lists); raises the :func:`fixel_contacts` errors.
+    """
+    k = len(pos)
     # The forward rays, part frame; a backward ray is cast only to report a penetration.
     op, dp = (pos - trans) @ rot, unit @ rot
     plain = boundary.degree == 1 and boundary.n_segments <= PLAIN_CAST_SEGMENTS
@@ -409,6 +440,4 @@ def fixel_contacts(boundary: 'Boundary', pose: npt.ArrayLike, positions: npt.Arr
         local = np.array(_polygon_points(boundary.vertex_tuples(), seg, tau))
     else:
         local = bezier_eval(boundary.bezier()[seg], tau)
-    points = local @ rot.T + trans
-    return FixelGeometry(gaps=np.array(gaps), points=points, r=points - trans,
-                         segments=np.array(seg), taus=np.array(tau))
+    return local @ rot.T + trans, gaps, seg, tau
