@@ -315,7 +315,7 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
     check_fixture(w_n)
     nu_plus = -np.linalg.solve(w_n.T, model.psi) / h
     v_t = w_t.T @ nu_plus
-    scale = SLIDING_TOL * (1.0 + float(np.abs(model.psi).max()) / h)
+    scale = SLIDING_TOL * (1.0 + max(map(abs, model.psi.tolist())) / h)
     sign_list = [1 if v > scale else (-1 if v < -scale else 0) for v in v_t.tolist()]
     signs = np.array(sign_list)
     apex = model.M @ (nu_plus - model.nu)
@@ -327,9 +327,14 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
             labels.append((i, -sign if mu > 0.0 else 0))
         else:
             labels += [(i, 1), (i, -1)]
-    cols = [i for i, _ in labels]
     coef = np.array([edge * mu_list[i] for i, edge in labels])
-    gens = -(w_n.T[cols] + coef[:, None] * w_t.T[cols])
+    if len(labels) == len(sign_list) and w_n.T.flags.c_contiguous:
+        # One generator per contact, the columns in order, and W_n^T row-major (a body's
+        # column-major W_n) as the gathered copy is: the same values in the same layout.
+        gens = -(w_n.T + coef[:, None] * w_t.T)
+    else:
+        cols = [i for i, _ in labels]
+        gens = -(w_n.T[cols] + coef[:, None] * w_t.T[cols])
     try:
         seating = ImpulseSet.translated_cone(apex, gens)
     except DegenerateFixtureError as exc:

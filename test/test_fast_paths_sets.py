@@ -240,6 +240,7 @@ def test_seating_sets_and_target_cones_match_the_replaced_code(make, mu):
     result = compute_seating_set(problem, model, frictional=True)
     assert result.seating_set.generators.tobytes() == \
         _ref_generators(model, result.sliding).tobytes()
+    assert result.seating_set.generators.flags.c_contiguous     # as the gathered rows are
     for target in (result.seating_set, result.stable_seating_set,
                    result.frictional_stable_seating_set):
         if target.empty:
