@@ -245,7 +245,9 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     """
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
-    tangents = rot90(normals)
+    tangents = np.empty(normals.shape)          # rot90(normals), without np.stack
+    tangents[:, 0] = -normals[:, 1]
+    tangents[:, 1] = normals[:, 0]
     if dof == 3:
         # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
         # depend on the layout in their last bits.
@@ -366,7 +368,9 @@ def build_model(problem: Problem) -> DiscreteModel:
     psi = np.array([c.gap for c in contacts])
     nu = np.array(part.velocity)
     # G = [W_n W_f]: the top-left blocks of B are G^T M^-1 G, the top of P is G^T M^-1.
-    g_mat = np.hstack([w_n, w_f])
+    g_mat = np.empty((dof, 3 * nc))                  # [W_n W_f], as np.hstack makes it
+    g_mat[:, :nc] = w_n
+    g_mat[:, nc:] = w_f
     g_m_inv = g_mat.T @ m_inv
     n3 = 3 * nc
     b_mat = np.zeros((4 * nc, 4 * nc))
@@ -469,7 +473,7 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
 
     """
     from seating_planner.errors import GeometryError
-    from seating_planner.geometry import fixel_contacts
+    from seating_planner.geometry.raycast import trusted_fixel_contacts
 
     if part.boundary is None:
         raise GeometryError('fixels need the part boundary', field='part.boundary')
@@ -478,12 +482,11 @@ def problem_from_fixels(part: Part, fixels: Sequence[Fixel], time_step: float) -
         raise InvalidInputError('no fixels given', field='fixels')
     positions = np.array([f.position for f in fixels])
     normals = np.array([f.normal for f in fixels])
-    now = fixel_contacts(part.boundary, part.pose, positions, normals)
+    # Fixels are validated (finite positions, unit normals): the ray cast trusts them.
+    points, gaps = trusted_fixel_contacts(part.boundary, part.pose, positions, normals)
     seated, contact_normals = _fixture_contacts(
         part.boundary, positions.tobytes(), normals.tobytes())
-    points = now.r
     points.setflags(write=False)
-    gaps = now.gaps.tolist()
     contacts = tuple(
         Contact._trusted(points[i], contact_normals[i], gaps[i], fixels[i].friction,
                          seated[i], f'fixels[{i}]')
