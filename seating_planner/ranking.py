@@ -459,6 +459,9 @@ def _candidates(runs: List[_Run], table: ArcLengthTable) -> Tuple[np.ndarray, ..
         ``(m,)`` its parameter (:meth:`ArcLengthTable.locate`).
     ell : numpy.ndarray
         ``(m,)`` its arc length from the start of the run.
+    tangent, speed : numpy.ndarray
+        ``(m, 2)`` the boundary tangent there and ``(m,)`` its norm
+        (:meth:`ArcLengthTable.place`).
 
     """
     u = _grid(GRID_POINTS)
@@ -482,9 +485,9 @@ def _candidates(runs: List[_Run], table: ArcLengthTable) -> Tuple[np.ndarray, ..
     t0 = np.array([t for run in runs for t in run.tau0])[piece]
     t1 = np.array([t for run in runs for t in run.tau1])[piece]
     run_id = np.repeat(np.arange(len(runs)), GRID_POINTS)
-    tau = table.locate(seg, t0, t1, local_ell)
-    ell = start_ell + table.within(seg, tau) - table.within(seg, t0)
-    return run_id, seg, t0, t1, tau, ell
+    tau, base, length, tangent, speed = table.place(seg, t0, t1, local_ell)
+    ell = start_ell + length - base
+    return run_id, seg, t0, t1, tau, ell, tangent, speed
 
 
 @functools.lru_cache(maxsize=16)
@@ -514,14 +517,14 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
         longest = sorted(range(len(runs)), key=lambda i: -runs[i].length)[:MAX_RANKED_RUNS]
         runs = [runs[i] for i in sorted(longest)]
     table = ArcLengthTable.cached(boundary)
-    run_id, seg, _, _, tau, ell = _candidates(runs, table)
+    run_id, seg, _, _, tau, ell, tangent, speed = _candidates(runs, table)
     run_lengths = np.array([run.length for run in runs])
     run_len = run_lengths[run_id]
     closed = np.array([run.closed for run in runs])[run_id]
     pos_tol = np.where(closed, table.perimeter,
                        2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
     r_part = boundary.evaluate(seg, tau)
-    n_part = boundary.inward_normal(seg, tau)
+    n_part = boundary.normals_from_tangents(tangent, speed)      # boundary.inward_normal
     finite = np.logical_and.reduce(np.isfinite(n_part), axis=1)
     pos_term = _position_term(pos_tol, table.perimeter)
     frame = np.concatenate([r_part, n_part])            # rotated by one product

@@ -20,12 +20,26 @@ RELATIVE_TOLERANCE = 1e-12
 GAUSS_ORDER = 16
 
 
-def _bernstein(degree: int, t: np.ndarray) -> np.ndarray:
-    """Return the Bernstein basis of ``degree`` at ``t``: shape ``t.shape + (degree + 1,)``."""
-    t = np.asarray(t, dtype=float)[..., None]
+@functools.lru_cache(maxsize=None)
+def _bernstein_exponents(degree: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``j = 0..degree``, the binomials ``C(degree, j)`` and ``degree - j`` (read-only)."""
     j = np.arange(degree + 1)
     comb = np.array([math.comb(degree, int(i)) for i in j], dtype=float)
-    return comb * t ** j * (1.0 - t) ** (degree - j)
+    rest = degree - j
+    for arr in (j, comb, rest):
+        arr.setflags(write=False)
+    return j, comb, rest
+
+
+def _bernstein(degree: int, t: np.ndarray) -> np.ndarray:
+    r"""
+    Return the Bernstein basis of ``degree`` at ``t``: shape ``t.shape + (degree + 1,)``.
+
+    .. math:: b_j(t) = \binom{d}{j} t^j (1 - t)^{d - j}
+    """
+    j, comb, rest = _bernstein_exponents(degree)
+    t = np.asarray(t, dtype=float)[..., None]
+    return comb * t ** j * (1.0 - t) ** rest
 
 
 def _bernstein_scalar(coeffs: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -54,7 +68,7 @@ def bezier_eval(ctrl: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
     """
     ctrl = np.asarray(ctrl, dtype=float)
     basis = _bernstein(ctrl.shape[-2] - 1, t)
-    return np.sum(basis[..., None] * ctrl, axis=-2)
+    return np.add.reduce(basis[..., None] * ctrl, axis=-2)     # as numpy.sum
 
 
 def bezier_derivative_ctrl(ctrl: npt.ArrayLike) -> np.ndarray:

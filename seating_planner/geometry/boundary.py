@@ -377,10 +377,29 @@ class Boundary:
         tangent vanishes (a cusp).
         """
         tan = self.tangent(segment, tau)
-        norm = np.linalg.norm(tan, axis=1, keepdims=True)
+        return self.normals_from_tangents(tan, np.linalg.norm(tan, axis=1))
+
+    @staticmethod
+    def normals_from_tangents(tangent: np.ndarray, norm: np.ndarray) -> np.ndarray:
+        r"""
+        Return :meth:`inward_normal` from the tangents and their norms.
+
+        Parameters
+        ----------
+        tangent : numpy.ndarray
+            ``(k, 2)`` :math:`t` (:meth:`tangent`).
+        norm : numpy.ndarray
+            ``(k,)`` :math:`|t|`.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(k, 2)`` :math:`(-t_y, t_x) / |t|`, NaN where :math:`|t| = 0`.
+
+        """
         with np.errstate(divide='ignore', invalid='ignore'):
-            out = np.stack([-tan[:, 1], tan[:, 0]], axis=1) / norm
-        out[norm[:, 0] == 0] = np.nan
+            out = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1) / norm[:, None]
+        out[norm == 0] = np.nan
         return out
 
     def arc_length(self, segment: int, tau0: float, tau1: float) -> float:
