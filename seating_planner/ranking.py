@@ -60,7 +60,7 @@ import numpy as np
 import numpy.typing as npt
 
 from seating_planner.errors import InvalidInputError
-from seating_planner.geometry import Boundary, pose_matrix
+from seating_planner.geometry import bezier_eval, Boundary, pose_matrix
 from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import (
     ArcLengthTable, PushRegionResult, target_cone, TargetCone)
@@ -523,7 +523,7 @@ def _pose_free_candidates(boundary: Boundary, pieces: tuple
     closed = np.array([run.closed for run in runs])[run_id]
     pos_tol = np.where(closed, table.perimeter,
                        2.0 * np.clip(np.minimum(ell, run_len - ell), 0.0, None))
-    r_part = boundary.evaluate(seg, tau)
+    r_part = bezier_eval(boundary.bezier()[seg], tau)           # boundary.evaluate
     n_part = boundary.normals_from_tangents(tangent, speed)      # boundary.inward_normal
     finite = np.logical_and.reduce(np.isfinite(n_part), axis=1)
     pos_term = _position_term(pos_tol, table.perimeter)

@@ -4,7 +4,9 @@ The vectorised hot paths agree with straightforward reference implementations.
 ``ImpulseSet.from_h`` (batched facet test, pair normals by one gather) and the
 pieces of ``rank_push_points`` (candidate assembly, selection, the one ray test
 of the normal and edge wrenches, the one-step point construction, the optional
-prebuilt target cone and the memoised candidates) are compared with the plain
+prebuilt target cone and the memoised candidates), the closed-form Bezier
+evaluation of degrees 0 and 1 and the arc-length table's one-evaluation
+placement (``ArcLengthTable.place``) are compared with the plain
 per-row / per-candidate code they replaced, on seeded random inputs that
 include unbounded, empty, flat, redundant, duplicate and zero-row cases.
 """
@@ -12,6 +14,7 @@ include unbounded, empty, flat, redundant, duplicate and zero-row cases.
 import dataclasses
 import functools
 import itertools
+import math
 
 import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
@@ -19,6 +22,7 @@ import pytest
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 from seating_planner.errors import DegenerateFixtureError
+from seating_planner.geometry import bezier_derivative_ctrl, bezier_eval, gauss_arc_lengths
 from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
 from seating_planner.push_region import ArcLengthTable, compute_push_region, target_cone
 from seating_planner.ranking import (
@@ -443,3 +447,89 @@ def test_ranked_point_is_the_dataclass_construction():
                 assert getattr(fast, key) == value or (value != value and fast.tau == plain.tau)
         for arr in (fast.force, fast.simulated_impulse):
             assert not arr.flags.writeable
+
+
+# ----------------------------------------------------------------------------------------------
+# Bezier evaluation and the arc-length table
+# ----------------------------------------------------------------------------------------------
+
+def _ref_bezier_eval(ctrl, t):
+    """Return the Bernstein sum by powers for every degree: sum_j C(d, j) t^j (1-t)^(d-j) B_j."""
+    degree = ctrl.shape[-2] - 1
+    j = np.arange(degree + 1)
+    comb = np.array([float(math.comb(degree, int(i))) for i in j])
+    tt = np.asarray(t, dtype=float)[..., None]
+    basis = comb * tt ** j * (1.0 - tt) ** (degree - j)
+    return np.sum(basis[..., None] * ctrl, axis=-2)
+
+
+def _same_bits(a, b):
+    return (a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+            and np.array_equal(np.signbit(a), np.signbit(b)))
+
+
+def test_bezier_eval_matches_the_bernstein_sum():
+    """The closed forms of degrees 0 and 1 give the Bernstein sum's values, bit for bit."""
+    rng = np.random.default_rng(31)
+    special = np.array([0.0, -0.0, 1.0, 0.5, -0.25, 1.75, np.nan, np.inf, 1e-300, 1 - 1e-16])
+    for trial in range(200):
+        degree = trial % 4
+        k = int(rng.integers(1, 40))
+        ctrl = rng.normal(size=(k, degree + 1, 2)) * 10.0 ** rng.integers(-3, 3)
+        ctrl[rng.random(ctrl.shape) < 0.05] = -0.0
+        t = rng.random(k) if trial % 3 else rng.choice(special, size=k)
+        nodes = rng.uniform(-0.5, 1.5, size=(k, 9))                  # (k, m) parameters
+        with np.errstate(invalid='ignore', over='ignore'):          # inf * 0 at t = inf
+            assert _same_bits(bezier_eval(ctrl, t), _ref_bezier_eval(ctrl, t))
+            assert _same_bits(bezier_eval(ctrl[:, None], nodes),
+                              _ref_bezier_eval(ctrl[:, None], nodes))
+            assert _same_bits(bezier_eval(ctrl[0], special), _ref_bezier_eval(ctrl[0], special))
+
+
+def _ref_within(boundary, table, seg, tau):
+    tau = np.clip(tau, 0.0, 1.0)
+    q = len(table.grid) - 1
+    j = np.minimum((tau * q).astype(int), q - 1)
+    hodo = bezier_derivative_ctrl(boundary.bezier()[seg])
+    return table.cumulative[seg, j] + gauss_arc_lengths(hodo, table.grid[j], tau, order=8)
+
+
+def _ref_locate(boundary, table, seg, t0, t1, ell):
+    base = _ref_within(boundary, table, seg, t0)
+    total = _ref_within(boundary, table, seg, t1) - base
+    with np.errstate(divide='ignore', invalid='ignore'):
+        frac = np.where(total > 0, ell / total, 0.0)
+    tau = t0 + np.clip(frac, 0.0, 1.0) * (t1 - t0)
+    if boundary.degree == 1:
+        return tau
+    hodo = bezier_derivative_ctrl(boundary.bezier()[seg])
+    for _ in range(4):
+        err = _ref_within(boundary, table, seg, tau) - base - ell
+        speed = np.linalg.norm(_ref_bezier_eval(hodo, tau), axis=-1)
+        step = np.where(speed > 0, err / np.where(speed > 0, speed, 1.0), 0.0)
+        tau = np.clip(tau - step, t0, t1)
+    return tau
+
+
+@pytest.mark.parametrize('name', ['rectangle', 'egg', 'l_bracket'])
+def test_arc_length_table_matches_separate_evaluations(name):
+    """place: one basis evaluation per step gives the separate quadratures and tangents."""
+    boundary = _case(name)[0].boundary
+    table = ArcLengthTable.build(boundary)
+    rng = np.random.default_rng(41)
+    for _ in range(30):
+        k = int(rng.integers(2, 70))
+        seg = rng.integers(0, boundary.n_segments, k)
+        t0 = rng.choice([0.0, 0.25, rng.random()], size=k)
+        t1 = np.minimum(t0 + rng.choice([1.0, 0.5, rng.random()], size=k), 1.0)
+        ell = rng.random(k) * _ref_within(boundary, table, seg, t1)
+        tau, base, length, tangent, speed = table.place(seg, t0, t1, ell)
+        assert np.array_equal(tau, _ref_locate(boundary, table, seg, t0, t1, ell))
+        assert np.array_equal(table.locate(seg, t0, t1, ell), tau)
+        assert np.array_equal(base, _ref_within(boundary, table, seg, t0))
+        assert np.array_equal(length, _ref_within(boundary, table, seg, tau))
+        assert np.array_equal(table.within(seg, tau), length)
+        assert np.array_equal(tangent, boundary.tangent(seg, tau))
+        assert np.array_equal(speed, np.linalg.norm(tangent, axis=1))
+        assert np.array_equal(boundary.normals_from_tangents(tangent, speed),
+                              boundary.inward_normal(seg, tau), equal_nan=True)

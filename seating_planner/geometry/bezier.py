@@ -67,7 +67,16 @@ def bezier_eval(ctrl: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
 
     """
     ctrl = np.asarray(ctrl, dtype=float)
-    basis = _bernstein(ctrl.shape[-2] - 1, t)
+    degree = ctrl.shape[-2] - 1
+    if degree <= 1:
+        # The same values in closed form: x**0 == 1 and x**1 == x exactly, so the basis is
+        # (1) for degree 0 and (1 - t, t) for degree 1 (hodographs and points of polygons);
+        # the sum starts from +0.0 as numpy.sum's does (a -0.0 total is +0.0).
+        t = np.asarray(t, dtype=float)[..., None]
+        if degree == 0:
+            return np.zeros(t.shape) + ctrl[..., 0, :]
+        return (0.0 + (1.0 - t) * ctrl[..., 0, :]) + t * ctrl[..., 1, :]
+    basis = _bernstein(degree, t)
     return np.add.reduce(basis[..., None] * ctrl, axis=-2)     # as numpy.sum
 
 

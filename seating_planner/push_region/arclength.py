@@ -134,7 +134,8 @@ class ArcLengthTable:
         if tangent:
             at = np.concatenate([at, tau[:, None]], axis=1)
         velocity = bezier_eval(self.hodograph[seg][:, None], at)
-        speed = np.sqrt(np.add.reduce(velocity * velocity, axis=-1))     # as numpy.linalg.norm
+        square = velocity * velocity
+        speed = np.sqrt(square[..., 0] + square[..., 1])          # as numpy.linalg.norm
         length = self.cumulative[seg, j] + width * (speed[..., :len(nodes)] @ weights)
         if tangent:
             return length, velocity[:, -1], speed[:, -1]
