@@ -272,6 +272,39 @@ def stall_probe(seconds: float) -> int:
     return 0
 
 
+def wake_penalty(params_file: Path, plans: int = 300, pause: float = 0.003) -> tuple:
+    """
+    Return the median in-process plan time [s] back to back and after ``pause`` s idle.
+
+    The node's walking plan (its configuration, the message adapters, one warm
+    :class:`~seating_planner.planner.Planner`), in this process without ROS: once
+    with the plans back to back, once sleeping ``pause`` between them, as the node
+    idles between requests.  On a virtual machine a CPU that went idle can run
+    slower for a while after it wakes (the host runs other work on it): the ratio
+    of the two says how much of the node's planning time is the machine's.
+    """
+    from seating_planner.planner import Planner
+    from seating_planner.ros_node import DEFAULTS, NodeConfig
+    config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})
+    planner = Planner(frictional_stability=False)
+    medians = []
+    for idle in (0.0, pause, 0.0, pause):
+        times = []
+        for i in range(plans):
+            request = plan_request(i)
+            if idle:
+                time.sleep(idle)
+            start = time.perf_counter()
+            pose = ma.pose_from_msg(request.part_pose, 'part_pose')
+            fixels = ma.fixels_from_msgs(request.fixels, 'fixels',
+                                         config.default_fixel_friction)
+            ma.plan_to_msg(planner.plan(config.scenario(pose, fixels)),
+                           PlanSeating.Response())
+            times.append(time.perf_counter() - start)
+        medians.append(float(np.median(times[plans // 10:])))
+    return min(medians[0], medians[2]), min(medians[1], medians[3]), pause
+
+
 def figures(values: np.ndarray) -> str:
     """Return ``p50 / p99 / max`` in ms."""
     return (f'p50 {np.percentile(values, 50) * 1e3:7.3f} ms, '
@@ -316,6 +349,7 @@ def main(argv=None) -> int:
                     stdout=subprocess.PIPE, text=True)
                 stream = bench_stream(executor, node, args.stream_seconds)
                 stalls = probe.communicate(timeout=60)[0].split()
+        wake = wake_penalty(params_file)
     finally:
         codes = [rh.terminate(proc) for proc in (node_proc, trigger_proc)]
 
@@ -366,12 +400,16 @@ def main(argv=None) -> int:
         print(f'  meanwhile a process sleeping 1 ms at a time woke up late {stalls[2]} times by '
               f'more than 10 ms, {stalls[1]} of them by more than 20 ms (longest '
               f'{stalls[3]} ms): stalls of the machine, not of the node')
+    back, idle, pause = wake
+    print(f'the walking plan in this process, no ROS: back to back {back * 1e3:.3f} ms, after '
+          f'{pause * 1e3:g} ms idle {idle * 1e3:.3f} ms (x{idle / back:.2f}: what waking an idle '
+          f'CPU costs on this machine)')
     print(f'subprocess exit codes (SIGTERM): node {codes[0]}, trigger server {codes[1]}')
-    print_table(canned, services, jumping, stream)
+    print_table(canned, services, jumping, stream, wake)
     return 0
 
 
-def print_table(canned: dict, walking: dict, jumping: dict, stream: dict) -> None:
+def print_table(canned: dict, walking: dict, jumping: dict, stream: dict, wake: tuple) -> None:
     """Print the figures as the README's table (markdown): p50s, ratios, targets."""
     def ms(values) -> str:
         return f'{np.percentile(values, 50) * 1e3:.2f} ms'
@@ -395,6 +433,9 @@ def print_table(canned: dict, walking: dict, jumping: dict, stream: dict) -> Non
               f'{np.percentile(latency, 99) * 1e3:.1f} ms) | {len(received)} plans of '
               f'{stream["published"]} poses | backlog mean {backlog.mean():.2f}, max '
               f'{backlog.max()} | backlog 0 |')
+    back, idle, pause = wake
+    print(f'| the walking plan in-process, no ROS: back to back / after {pause * 1e3:g} ms idle | '
+          f'– | {back * 1e3:.2f} / {idle * 1e3:.2f} ms | ×{idle / back:.2f} | |')
 
 
 if __name__ == '__main__':
