@@ -95,15 +95,23 @@ def run(label: str, problem) -> bool:
         ratio = sampled.tests / region.cone_tests
         print(f'{mu:9.2f} {"recursive (cones)":<22} {region.cone_tests:6d} '
               f'{t_region * 1e3:10.3f} {region.in_length:8.4f} {region.partial_length:11.4f}')
-        t_tests = float(np.median([sample_push_region(boundary, pose, target, mu, resolution)
-                                   .test_elapsed for _ in range(REPEATS)]))
+        # The region and the point tests interleaved, so that both see the same load.
+        t_tests, t_region = [], []
+        for _ in range(REPEATS):
+            t_tests.append(sample_push_region(boundary, pose, target, mu, resolution)
+                           .test_elapsed)
+            start = time.perf_counter()
+            compute_push_region(boundary, pose, target, mu, resolution)
+            t_region.append(time.perf_counter() - start)
+        t_tests, t_region = float(np.median(t_tests)), float(np.median(t_region))
         print(f'{mu:9.2f} {"point sampling":<22} {sampled.tests:6d} {t_sample * 1e3:10.3f} '
               f'{sampled.passing_length:8.4f} {"-":>11}')
         print(f'{mu:9.2f} {"  of which point tests":<22} {sampled.tests:6d} '
               f'{t_tests * 1e3:10.3f}')
         print(f'{"":9} {"tests ratio":<22} {ratio:6.2f}  (target >= 5; levels {region.levels})')
         speed = t_region / t_tests
-        print(f'{"":9} {"time / point tests":<22} {speed:6.2f}  (issue 12 target < 1: '
+        print(f'{"":9} {"time / point tests":<22} {speed:6.2f}  (interleaved, region '
+              f'{t_region * 1e3:.3f} ms; issue 12 target < 1: '
               f'{"met" if speed < 1 else "NOT met"})')
         ok &= ratio >= 5.0 and speed < 1.0
 
