@@ -196,6 +196,20 @@ class _Search:
     budget_reached: bool = False
     cut_short: bool = False
 
+    def record(self, rows: np.ndarray, status: np.ndarray, size: int) -> None:
+        """Store the statuses of rows of the flat piece cache (``size`` rows in all)."""
+        if self.known is None or len(self.known) < size:
+            known = np.full(size, -1)
+            if self.known is not None:
+                known[:len(self.known)] = self.known
+            self.known = known
+        self.known[rows] = status
+
+    def classified(self, rows: np.ndarray) -> bool:
+        """Return whether every one of these rows of the flat piece cache has a status."""
+        known = self.known
+        return known is not None and rows.max() < len(known) and not (known[rows] < 0).any()
+
 
 def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: float,
                target: ImpulseSet, cone: TargetCone, res: float, max_pieces: int,
@@ -214,16 +228,14 @@ def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: floa
     seg = t0 = t1 = None                     # and their segments and parameter intervals
     found = _Search()
     if seed is not None:
-        found.known = np.full(len(levels.flat()[2]), -1)
-        found.known[seed[0]] = seed[1]
+        found.record(*seed, len(levels.flat()[2]))
     covered = -1                             # deepest level classified ahead
     level = 0
     level_start = time.perf_counter()
     while True:
         if body is None:
             rows = levels.flat()[-1][level] + index
-            if level > covered and (found.known is None or rows.max() >= len(found.known)
-                                    or (found.known[rows] < 0).any()):
+            if level > covered and not found.classified(rows):
                 covered = _classify_ahead(levels, level, index, cos, sin, target, cone, res,
                                           found)
             status = found.known[rows]
@@ -298,13 +310,8 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
     _, rays, valid, length, offsets = levels.flat()
     scale, shift = _descendants(offsets, level, depth)
     rows = (index[:, None] * scale + shift).ravel()
-    if found.known is None or len(found.known) < len(valid):
-        known = np.full(len(valid), -1)
-        if found.known is not None:
-            known[:len(found.known)] = found.known
-        found.known = known
-    found.known[rows] = _final_status(_rotate_rays(rays[rows], cos, sin), valid[rows],
-                                      length[rows], target, cone, res)
+    found.record(rows, _final_status(_rotate_rays(rays[rows], cos, sin), valid[rows],
+                                     length[rows], target, cone, res), len(valid))
     return level + depth
 
 
