@@ -274,26 +274,34 @@ def stall_probe(seconds: float) -> int:
 
 def wake_penalty(params_file: Path, plans: int = 300, pause: float = 0.003) -> tuple:
     """
-    Return the median in-process plan time [s] back to back and after ``pause`` s idle.
+    Return the median in-process plan time [s] back to back, after sleeping and after spinning.
 
     The node's walking plan (its configuration, the message adapters, one warm
-    :class:`~seating_planner.planner.Planner`), in this process without ROS: once
-    with the plans back to back, once sleeping ``pause`` between them, as the node
-    idles between requests.  On a virtual machine a CPU that went idle can run
-    slower for a while after it wakes (the host runs other work on it): the ratio
-    of the two says how much of the node's planning time is the machine's.
+    :class:`~seating_planner.planner.Planner`), in this process without ROS:
+    back to back; after ``pause`` s of sleep before each plan, as the node idles
+    between requests; and after ``pause`` s of a busy-wait (the same gap with the
+    CPU kept awake).  On a virtual machine a CPU that went idle can run slower for
+    a while after it wakes (the host runs other work on it): the sleeping figure
+    against the two others says how much of the node's planning time is the
+    machine's.  Returns ``(back to back, after sleep, after busy-wait, pause)``.
     """
     from seating_planner.planner import Planner
     from seating_planner.ros_node import DEFAULTS, NodeConfig
     config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})
     planner = Planner(frictional_stability=False)
-    medians = []
-    for idle in (0.0, pause, 0.0, pause):
+
+    def spin(seconds: float) -> None:
+        end = time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            pass
+    gaps = (None, time.sleep, spin)
+    medians = {gap: [] for gap in gaps}
+    for gap in gaps * 2:
         times = []
         for i in range(plans):
             request = plan_request(i)
-            if idle:
-                time.sleep(idle)
+            if gap is not None:
+                gap(pause)
             start = time.perf_counter()
             pose = ma.pose_from_msg(request.part_pose, 'part_pose')
             fixels = ma.fixels_from_msgs(request.fixels, 'fixels',
@@ -301,8 +309,8 @@ def wake_penalty(params_file: Path, plans: int = 300, pause: float = 0.003) -> t
             ma.plan_to_msg(planner.plan(config.scenario(pose, fixels)),
                            PlanSeating.Response())
             times.append(time.perf_counter() - start)
-        medians.append(float(np.median(times[plans // 10:])))
-    return min(medians[0], medians[2]), min(medians[1], medians[3]), pause
+        medians[gap].append(float(np.median(times[plans // 10:])))
+    return tuple(min(medians[gap]) for gap in gaps) + (pause,)
 
 
 def figures(values: np.ndarray) -> str:
@@ -400,10 +408,11 @@ def main(argv=None) -> int:
         print(f'  meanwhile a process sleeping 1 ms at a time woke up late {stalls[2]} times by '
               f'more than 10 ms, {stalls[1]} of them by more than 20 ms (longest '
               f'{stalls[3]} ms): stalls of the machine, not of the node')
-    back, idle, pause = wake
+    back, idle, busy, pause = wake
     print(f'the walking plan in this process, no ROS: back to back {back * 1e3:.3f} ms, after '
-          f'{pause * 1e3:g} ms idle {idle * 1e3:.3f} ms (x{idle / back:.2f}: what waking an idle '
-          f'CPU costs on this machine)')
+          f'{pause * 1e3:g} ms of sleep {idle * 1e3:.3f} ms (x{idle / back:.2f}: what waking an '
+          f'idle CPU costs on this machine), after {pause * 1e3:g} ms of busy-wait '
+          f'{busy * 1e3:.3f} ms (x{busy / back:.2f})')
     print(f'subprocess exit codes (SIGTERM): node {codes[0]}, trigger server {codes[1]}')
     print_table(canned, services, jumping, stream, wake)
     return 0
@@ -433,9 +442,10 @@ def print_table(canned: dict, walking: dict, jumping: dict, stream: dict, wake: 
               f'{np.percentile(latency, 99) * 1e3:.1f} ms) | {len(received)} plans of '
               f'{stream["published"]} poses | backlog mean {backlog.mean():.2f}, max '
               f'{backlog.max()} | backlog 0 |')
-    back, idle, pause = wake
-    print(f'| the walking plan in-process, no ROS: back to back / after {pause * 1e3:g} ms idle | '
-          f'– | {back * 1e3:.2f} / {idle * 1e3:.2f} ms | ×{idle / back:.2f} | |')
+    back, idle, busy, pause = wake
+    print(f'| the walking plan in-process, no ROS: back to back / after {pause * 1e3:g} ms of '
+          f'sleep / of busy-wait | – | {back * 1e3:.2f} / {idle * 1e3:.2f} / {busy * 1e3:.2f} ms '
+          f'| ×{idle / back:.2f} / ×{busy / back:.2f} | |')
 
 
 if __name__ == '__main__':
