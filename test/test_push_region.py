@@ -602,6 +602,39 @@ def test_a_failed_warm_start_seeds_the_search_and_changes_nothing(monkeypatch):
         assert sum(classified) < cold_work       # the seed spared classifications
 
 
+def test_a_failed_warm_start_after_the_piece_cache_was_dropped_changes_nothing():
+    """
+    A tree's rows seed a fresh piece cache whose deep levels are not built yet.
+
+    The memo keeps 8 boundaries: a warm start older than that meets a new cache
+    (this raised IndexError before the seed grew the statuses to its rows).
+    """
+    import seating_planner.push_region.pieces as pr    # where the piece cache lives
+    base = np.array(SCENARIOS['egg'].__defaults__[0], dtype=float)
+    first = _region_at('egg', tuple(base), 'seating')
+    assert first.levels > 2 and first.tree.rows.max() >= len(first.tree.rows) // 2
+    pose = tuple(base + (0.01, -0.005, 0.02))
+    cold = _region_at('egg', pose, 'seating')
+    pr._piece_levels.cache_clear()
+    seeded = _region_at('egg', pose, 'seating', warm=first)
+    assert not seeded.warm_started           # the partition changed: searched again
+    assert seeded.pieces == cold.pieces
+    assert (seeded.cone_tests, seeded.levels) == (cold.cone_tests, cold.levels)
+
+
+def test_threads_that_miss_the_piece_cache_at_once_share_one():
+    import concurrent.futures
+    import seating_planner.push_region.pieces as pr    # where the piece cache lives
+    problem, _ = scenario('egg')
+    boundary = problem.part.boundary
+    for _ in range(20):
+        pr._piece_levels.cache_clear()
+        with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
+            got = list(pool.map(lambda _: pr._piece_levels(boundary, 0.1), range(8)))
+        assert all(g is got[0] for g in got)
+    pr._piece_levels.cache_clear()
+
+
 def test_warm_start_needs_the_same_subdivision_parameters():
     pose = (0.1, 0.05, 0.1)
     first = _region_at('rectangle', pose, 'seating')

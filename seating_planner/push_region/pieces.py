@@ -193,11 +193,13 @@ class _PieceLevels:
                 built = (children,) + self.pieces(children)
                 for arr in built:
                     arr.setflags(write=False)
-                self._levels.append(built)
                 flat = tuple(np.concatenate([old, new]) for old, new in zip(self._flat, built))
                 for arr in flat:
                     arr.setflags(write=False)
+                # The flat cache first: a reader that finds the level (without the
+                # lock) finds its rows in the flat cache too.
                 self._flat = flat + (self._flat[-1] + (len(flat[0]),),)
+                self._levels.append(built)
             return self._levels[level]
 
     def flat(self) -> tuple:
@@ -211,9 +213,25 @@ class _PieceLevels:
 
 
 @functools.lru_cache(maxsize=8)
-def _piece_levels(boundary: Boundary, pusher_friction: float) -> _PieceLevels:
-    """Return the (memoised) piece cache of a boundary and pusher friction."""
+def _memoised_piece_levels(boundary: Boundary, pusher_friction: float) -> _PieceLevels:
     return _PieceLevels(boundary, pusher_friction)
+
+
+_PIECE_LEVELS_LOCK = threading.Lock()
+
+
+def _piece_levels(boundary: Boundary, pusher_friction: float) -> _PieceLevels:
+    """
+    Return the (memoised) piece cache of a boundary and pusher friction.
+
+    Under a lock: ``functools.lru_cache`` lets two threads that miss at once build
+    and get two caches of one key, and a search holds the rows of the one it got.
+    """
+    with _PIECE_LEVELS_LOCK:
+        return _memoised_piece_levels(boundary, pusher_friction)
+
+
+_piece_levels.cache_clear = _memoised_piece_levels.cache_clear
 
 
 @dataclass(frozen=True)

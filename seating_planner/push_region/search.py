@@ -129,9 +129,10 @@ def compute_push_region(boundary: Boundary, pose: npt.ArrayLike, target: Impulse
     again, seed = _recertified(warm_start, key, cos, sin, target, cone, res, start)
     if again is not None:
         return again
-    search = _subdivide(boundary, float(pusher_friction), cos, sin, target, cone, res,
-                        int(max_pieces), deadline, seed)
+    # One piece cache for the whole search: the rows it records are rows of this cache.
     levels = _piece_levels(boundary, float(pusher_friction))
+    search = _subdivide(levels, boundary.n_segments, cos, sin, target, cone, res,
+                        int(max_pieces), deadline, seed)
     pieces, totals = _merged_pieces(levels, search)
     tree = None if search.cut_short else _region_tree(key, levels, search)
     return PushRegionResult(pieces=pieces, cone_tests=search.tests, levels=search.levels,
@@ -198,6 +199,8 @@ class _Search:
 
     def record(self, rows: np.ndarray, status: np.ndarray, size: int) -> None:
         """Store the statuses of rows of the flat piece cache (``size`` rows in all)."""
+        if len(rows):                   # a warm start's rows may be of levels not built yet
+            size = max(size, int(rows.max()) + 1)
         if self.known is None or len(self.known) < size:
             known = np.full(size, -1)
             if self.known is not None:
@@ -211,18 +214,18 @@ class _Search:
         return known is not None and rows.max() < len(known) and not (known[rows] < 0).any()
 
 
-def _subdivide(boundary: Boundary, pusher_friction: float, cos: float, sin: float,
+def _subdivide(levels, n: int, cos: float, sin: float,
                target: ImpulseSet, cone: TargetCone, res: float, max_pieces: int,
                deadline: Optional[float], seed: Optional[tuple] = None) -> _Search:
     """
-    Classify level by level from the whole segments, splitting the undecided pieces.
+    Classify level by level from the ``n`` whole segments, splitting the undecided pieces.
+
+    ``levels``: the piece cache (:func:`_piece_levels`) of the boundary and pusher friction.
 
     ``seed``: ``(rows, statuses)`` of pieces of the piece cache already classified at
     this pose and target (:func:`_recertified`); a level all of whose pieces are
     among them is not classified again.
     """
-    levels = _piece_levels(boundary, pusher_friction)
-    n = boundary.n_segments
     index = np.arange(n)                     # of each piece in its level (segment * 2^level + k)
     body = None                              # beyond the cached levels: the pieces themselves
     seg = t0 = t1 = None                     # and their segments and parameter intervals
