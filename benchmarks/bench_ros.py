@@ -9,7 +9,9 @@ Benchmark of the seating_planner node over ROS 2, cross-process (a script, not a
    every call, in two series: a pose walking by 1e-5 m/rad per call (a pose
    estimate jittering around a part at rest: the planner re-certifies the
    previous push-region subdivision in one batch) and a pose jumping by
-   centimetres every call (the subdivision runs from scratch every time).
+   centimetres every call (the subdivision runs from scratch every time),
+   cycling through three offsets, and a third series jumping by offsets drawn
+   anew for every call (seeded: nothing pose-dependent repeats).
    Answers are awaited with an ``executor.spin_once`` loop (not
    ``spin_until_future_complete``).  p50 and p99 of each.  Each plan round also
    sends the same request to the canned answer, and the ratio of the p50s is
@@ -138,19 +140,26 @@ def use_scenario(path: Path, tmp: Path) -> Path:
 #: centimetres and radians/10, so the planner cannot reuse the previous subdivision
 #: (for Example 2: each of them has another push-region partition).
 JUMPS = ((0.0, 0.0, 0.0), (0.03, 0.02, -0.04), (-0.02, 0.1, 0.03))
+#: Offsets within the ranges of JUMPS, drawn anew for every call of the fresh jumping series
+#: (seeded): the three of JUMPS repeat, and the ranking's memo of pose-free candidates
+#: (keyed by the push region's partition) then hits on every call.
+FRESH_JUMPS = np.random.default_rng(12).uniform(np.min(JUMPS, axis=0), np.max(JUMPS, axis=0),
+                                                (4096, 3))
 
 
-def plan_request(i: int, jump: bool = False) -> PlanSeating.Request:
+def plan_request(i: int, jump=False) -> PlanSeating.Request:
     """
     Return a request with a pose that differs on every call.
 
     By default the pose walks by 1e-5 (m, rad) per call, like a pose estimate
     jittering around a part at rest; with ``jump`` it also cycles through
-    :data:`JUMPS` (a warm start of the push region never applies).
+    :data:`JUMPS` (a warm start of the push region never applies), with
+    ``jump='fresh'`` it jumps by :data:`FRESH_JUMPS` (nothing pose-dependent repeats).
     """
     x, y, theta = INPUT['pose']
     if jump:
-        dx, dy, dt = JUMPS[i % len(JUMPS)]
+        dx, dy, dt = FRESH_JUMPS[i % len(FRESH_JUMPS)] if jump == 'fresh' else \
+            JUMPS[i % len(JUMPS)]
         x, y, theta = x + dx, y + dy, theta + dt
     pose = (x + 1e-5 * (i % 201 - 100), y + 1e-5 * (i % 97 - 48), theta + 1e-5 * (i % 53 - 26))
     request = PlanSeating.Request(use_request_inputs=True, fixels=INPUT['fixels'])
@@ -280,10 +289,10 @@ def wake_penalty(params_file: Path, plans: int = 300, pause: float = 0.003) -> t
     :class:`~seating_planner.planner.Planner`), in this process without ROS:
     back to back; after ``pause`` s of sleep before each plan, as the node idles
     between requests; and after ``pause`` s of a busy-wait (the same gap with the
-    CPU kept awake).  On a virtual machine a CPU that went idle can run slower for
-    a while after it wakes (the host runs other work on it): the sleeping figure
-    against the two others says how much of the node's planning time is the
-    machine's.  Returns ``(back to back, after sleep, after busy-wait, pause)``.
+    CPU kept awake).  On the development VM a plan after the sleep took 1.06 to
+    1.9 times as long as back to back, from one run to the next (doc/benchmarks.md):
+    these figures say how much of the node's planning time this process sees too.
+    Returns ``(back to back, after sleep, after busy-wait, pause)``.
     """
     from seating_planner.planner import Planner
     from seating_planner.ros_node import DEFAULTS, NodeConfig
@@ -352,6 +361,8 @@ def main(argv=None) -> int:
                                           reference='/bench_canned_plan')
                 jumping = bench_services(executor, node, args.calls, jump=True,
                                          reference='/bench_canned_plan')
+                fresh = bench_services(executor, node, args.calls, jump='fresh',
+                                       reference='/bench_canned_plan')
                 probe = subprocess.Popen(
                     [sys.executable, __file__, '--stall-probe', str(args.stream_seconds)],
                     stdout=subprocess.PIPE, text=True)
@@ -371,7 +382,8 @@ def main(argv=None) -> int:
           f'domain {domain} (localhost)')
     for label, series in (('canned answer (no planning: the transport floor)', canned),
                           ('walking pose (1e-5 per call)', services),
-                          ('jumping pose (no warm start)', jumping)):
+                          ('jumping pose (no warm start)', jumping),
+                          ('jumping pose, fresh (no pose repeats)', fresh)):
         empty, planned = series['empty'], series['plan']
         print(f'service round trips, {len(planned)} calls each, interleaved, spin_once loop, '
               f'{label}:')
@@ -385,7 +397,7 @@ def main(argv=None) -> int:
               f'{series["statuses"]}; push points per answer {series["push_points"]}; '
               f'region pieces {series["region_pieces"]}')
         if series is not canned:
-            target = 2.5 if series is jumping else 2.0
+            target = 2.0 if series is services else 2.5
             print(f'  canned PlanSeating, same rounds {figures(series["canned"])}')
             ratio = np.percentile(planned, 50) / np.percentile(series['canned'], 50)
             print(f'  p50 / canned p50 of the same rounds = {ratio:.2f} (target <= {target:g}, '
@@ -410,15 +422,14 @@ def main(argv=None) -> int:
               f'{stalls[3]} ms): stalls of the machine, not of the node')
     back, idle, busy, pause = wake
     print(f'the walking plan in this process, no ROS: back to back {back * 1e3:.3f} ms, after '
-          f'{pause * 1e3:g} ms of sleep {idle * 1e3:.3f} ms (x{idle / back:.2f}: what waking an '
-          f'idle CPU costs on this machine), after {pause * 1e3:g} ms of busy-wait '
-          f'{busy * 1e3:.3f} ms (x{busy / back:.2f})')
+          f'{pause * 1e3:g} ms of sleep {idle * 1e3:.3f} ms (x{idle / back:.2f}), after '
+          f'{pause * 1e3:g} ms of busy-wait {busy * 1e3:.3f} ms (x{busy / back:.2f})')
     print(f'subprocess exit codes (SIGTERM): node {codes[0]}, trigger server {codes[1]}')
-    print_table(canned, services, jumping, stream, wake)
+    print_table(canned, (services, jumping, fresh), stream, wake)
     return 0
 
 
-def print_table(canned: dict, walking: dict, jumping: dict, stream: dict, wake: tuple) -> None:
+def print_table(canned: dict, plans: tuple, stream: dict, wake: tuple) -> None:
     """Print the figures as the README's table (markdown): p50s, ratios, targets."""
     def ms(values) -> str:
         return f'{np.percentile(values, 50) * 1e3:.2f} ms'
@@ -428,8 +439,8 @@ def print_table(canned: dict, walking: dict, jumping: dict, stream: dict, wake: 
     print('|---|---|---|---|---|')
     print(f'| `std_srvs/Trigger` (empty call) | {ms(canned["empty"])} | – | – | |')
     print(f'| canned `PlanSeating` answer (transport floor) | {ms(canned["plan"])} | – | 1 | |')
-    for label, series, target in (('walking pose', walking, 2.0),
-                                  ('jumping pose', jumping, 2.5)):
+    for label, series, target in zip(('walking pose', 'jumping pose',
+                                      'jumping pose, fresh'), plans, (2.0, 2.5, 2.5)):
         ratio = np.percentile(series['plan'], 50) / np.percentile(series['canned'], 50)
         verdict = 'met' if ratio <= target else 'not met'
         print(f'| `~/plan`, {INPUT["name"]}, {label} | {ms(series["plan"])} | '

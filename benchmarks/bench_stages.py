@@ -15,8 +15,8 @@ answer's messages.  Three series of poses:
 * jumping: ``bench_ros.py``'s series, cycling through three offsets of
   centimetres (the subdivision runs from scratch, but the ranking's memo of
   pose-free candidates sees only three partitions);
-* jumping, fresh: offsets of the same size drawn anew for every call (seeded),
-  so that nothing pose-dependent repeats.
+* jumping, fresh: ``bench_ros.py``'s offsets of the same size drawn anew for
+  every call (seeded), so that nothing pose-dependent repeats.
 
 Medians per stage of ``--plans`` plans after a warm-up, the lower of
 ``--rounds`` rounds; prints the machine, the date and a markdown table.
@@ -49,27 +49,15 @@ PLANNER_STAGES = {'seating_set': 'limits, model, sets', 'min_effort': 'least-eff
                   'push_region': 'target cone, push region', 'ranking': 'ranking'}
 
 
-def fresh_jumps(plans: int, seed: int = 12) -> list:
-    """Return ``plans`` pose offsets, each component within the range of ``br.JUMPS``."""
-    low, high = np.min(br.JUMPS, axis=0), np.max(br.JUMPS, axis=0)
-    return [tuple(x) for x in np.random.default_rng(seed).uniform(low, high, (plans, 3))]
-
-
-def request(i: int, series: str, jumps: list) -> PlanSeating.Request:
-    """Return the request of call ``i`` of a series."""
-    if series != 'jumping, fresh':
-        return br.plan_request(i, jump=series == 'jumping')
-    req = br.plan_request(i)
-    x, y, theta = ma.pose_from_msg(req.part_pose, 'part_pose')
-    dx, dy, dt = jumps[i]
-    ma.pose_to_msg((x + dx, y + dy, theta + dt), req.part_pose)
-    return req
+def request(i: int, series: str) -> PlanSeating.Request:
+    """Return the request of call ``i`` of a series (:func:`bench_ros.plan_request`)."""
+    return br.plan_request(i, jump={'walking': False, 'jumping': True,
+                                    'jumping, fresh': 'fresh'}[series])
 
 
 def run(series: str, plans: int, warmup: int, config: NodeConfig) -> dict:
     """Return the per-stage times [s] of ``plans`` plans of a series (after ``warmup``)."""
-    jumps = fresh_jumps(plans + warmup)
-    requests = [request(i, series, jumps) for i in range(plans + warmup)]
+    requests = [request(i, series) for i in range(plans + warmup)]
     planner = Planner(frictional_stability=False)
     times = {stage: [] for stage in STAGES}
     for i, req in enumerate(requests):
@@ -107,7 +95,8 @@ def main(argv=None) -> int:
             best[name] = got if best[name] is None else \
                 {stage: min(best[name][stage], got[stage]) for stage in STAGES}
     now = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M')
-    print(f'# stages of ~/plan in-process, {now} UTC, {platform.machine()} {os.cpu_count()} cores, Python '
+    print(f'# stages of ~/plan in-process, {now} UTC, {platform.machine()} '
+          f'{os.cpu_count()} cores, Python '
           f'{platform.python_version()}, numpy {np.__version__}, load '
           f'{os.getloadavg()[0]:.2f}; medians of {args.plans} plans, lower of '
           f'{args.rounds} rounds')
