@@ -44,13 +44,14 @@ def plan_to_dict(result: PlanResult) -> dict:
     """Return the JSON document of ``seating-planner plan --json`` (see the README)."""
     seating = result.seating
     paper = seating.paper_form
+    frictional = seating.frictional_stable_seating_set  # None: frictional_stability=False
     doc = {
         'status': result.status,
         'message': result.message,
         'scenario': result.scenario.name,
         'seating_set': seating.seating_set.to_dict(),
         'stable_seating_set': seating.stable_seating_set.to_dict(),
-        'frictional_stable_seating_set': seating.frictional_stable_seating_set.to_dict(),
+        'frictional_stable_seating_set': None if frictional is None else frictional.to_dict(),
         'force_closure': seating.force_closure,
         'min_effort_impulse': result.min_effort.impulse.tolist(),
         'min_effort_cost': result.min_effort.cost,
@@ -111,6 +112,9 @@ def format_summary(result: PlanResult) -> str:
                       ('Stable seating set (frictional)', seating.frictional_stable_seating_set)):
         lines.append('')
         lines.append(label)
+        if st is None:
+            lines.append('  not computed (Planner(frictional_stability=False))')
+            continue
         if st.empty:
             lines.append('  empty: no seating impulse keeps the part seated when held')
             continue

@@ -276,3 +276,18 @@ def test_plot_writes_a_png_of_the_documented_layout(tmp_path, name, size):
     assert main(['plan', str(SCENARIOS / name), '--plot', str(out)]) == 0
     height, width = image.imread(out).shape[:2]
     assert (width, height) == size
+
+
+def test_a_plan_without_the_frictional_stable_set_reports_and_serialises():
+    """The node's lean planner leaves the frictional stable set out: JSON null, one line."""
+    from seating_planner.cli import format_summary, plan_to_dict
+    from seating_planner.planner import Planner
+    scenario = load_scenario(ROOT / 'config' / 'scenarios' / 'curved_bspline.yaml')
+    lean = Planner(frictional_stability=False).plan(scenario)
+    full = Planner().plan(scenario)
+    doc = json.loads(json.dumps(plan_to_dict(lean)))
+    assert doc['frictional_stable_seating_set'] is None
+    assert doc['seating_set'] == json.loads(json.dumps(plan_to_dict(full)))['seating_set']
+    assert json.loads(json.dumps(plan_to_dict(full)))['frictional_stable_seating_set']
+    text = format_summary(lean)
+    assert 'Stable seating set (frictional)\n  not computed' in text
