@@ -7,12 +7,11 @@ A :class:`Problem` (part, contacts, time step) becomes the paper's matrices with
 
 from dataclasses import dataclass, field
 import functools
-from typing import Optional, Sequence, Tuple, TYPE_CHECKING
+from typing import Any, Optional, Sequence, Tuple, Type, TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from seating_planner.errors import InvalidInputError
-from seating_planner.geometry.frames import cross2  # paper eq 5
 # The conversions live in seating_planner.validation; model re-exports them for its
 # importers (from seating_planner.model import as_scalar, ... keeps working).
 from seating_planner.validation import (  # noqa: F401
@@ -22,6 +21,23 @@ if TYPE_CHECKING:  # pragma: no cover
     from seating_planner.geometry import Boundary
 
 PART_KINDS = ('body', 'point')
+
+_T = TypeVar('_T')
+
+
+def frozen_instance(cls: Type[_T], **values: Any) -> _T:
+    """
+    Return ``cls(**values)`` for a frozen dataclass without ``__post_init__``, in one step.
+
+    A frozen dataclass's ``__init__`` sets each field through
+    ``object.__setattr__``; this fills the new instance's dictionary at once
+    (about a microsecond instead of three for the model's fourteen fields).
+    ``values`` must name every field: the result is then the same object the
+    constructor makes (a test compares them).
+    """
+    instance = object.__new__(cls)
+    vars(instance).update(values)
+    return instance
 
 
 def rot90(v: np.ndarray) -> np.ndarray:
@@ -245,18 +261,37 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     """
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
-    tangents = np.empty(normals.shape)          # rot90(normals), without np.stack
+    if dof != 3:
+        return normals.T.copy(), _tangents(normals).T.copy()
+    # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
+    # depend on the layout in their last bits.  The rows are filled in place.
+    nc = len(normals)
+    w_n = np.empty((3, nc), order='F')
+    w_t = np.empty((3, nc), order='F')
+    w_n[:2] = normals.T
+    w_t[0] = -normals[:, 1]                     # rot90(normals)
+    w_t[1] = normals[:, 0]
+    _moment_row(points, w_n)
+    _moment_row(points, w_t)
+    return w_n, w_t
+
+
+def _tangents(normals: np.ndarray) -> np.ndarray:
+    """Return ``rot90(normals)`` of ``(n_c, 2)`` float normals, without ``numpy.stack``."""
+    tangents = np.empty(normals.shape)
     tangents[:, 0] = -normals[:, 1]
     tangents[:, 1] = normals[:, 0]
-    if dof == 3:
-        # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
-        # depend on the layout in their last bits.
-        w_n = np.array([*normals.T, cross2(points, normals)], order='F')
-        w_t = np.array([*tangents.T, cross2(points, tangents)], order='F')
-    else:
-        w_n = normals.T.copy()
-        w_t = tangents.T.copy()
-    return w_n, w_t
+    return tangents
+
+
+def _moment_row(points: np.ndarray, w_mat: np.ndarray) -> None:
+    """
+    Fill row 2 of a ``(3, n_c)`` wrench matrix with ``cross2(points, directions)``.
+
+    The directions are its rows 0 and 1; the products and the difference of
+    :func:`~seating_planner.geometry.cross2`, into the row.
+    """
+    np.subtract(points[:, 0] * w_mat[1], points[:, 1] * w_mat[0], out=w_mat[2])
 
 
 @dataclass(frozen=True)
@@ -387,8 +422,9 @@ def build_model(problem: Problem) -> DiscreteModel:
     arrays = [w_n, w_t, w_f, u_mat, b_mat, p_mat, a_vec, psi, nu, mu]
     for arr in arrays:
         arr.setflags(write=False)
-    return DiscreteModel(M=m_mat, M_inv=m_inv, W_n=w_n, W_t=w_t, W_f=w_f, E=e_mat, U=u_mat,
-                         B=b_mat, P=p_mat, a=a_vec, psi=psi, nu=nu, h=h, mu=mu)
+    return frozen_instance(DiscreteModel, M=m_mat, M_inv=m_inv, W_n=w_n, W_t=w_t, W_f=w_f,
+                           E=e_mat, U=u_mat, B=b_mat, P=p_mat, a=a_vec, psi=psi, nu=nu, h=h,
+                           mu=mu)
 
 
 @functools.lru_cache(maxsize=8)

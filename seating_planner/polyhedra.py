@@ -484,6 +484,55 @@ def _spans_facet(span: list, d: int) -> bool:
     return False
 
 
+def _normalised_rows(a_mat: np.ndarray, b_vec: np.ndarray) -> Optional[np.ndarray]:
+    r"""
+    Return the distinct rows :math:`[A_i / |A_i|, b_i / |A_i|]` of the nonzero rows of A.
+
+    Rows with :math:`|A_i| \le 10^{-9} \max(1, \max_j |A_j|)` are zero rows:
+    dropped when :math:`b_i \le 10^{-9}`, and when one is not the set is empty
+    (None).  The others are divided by their norms and deduplicated
+    (:func:`_dedupe_rows`): a C-contiguous ``(k', d + 1)`` array.  A few rows
+    without a NaN (the usual case) are done in Python floats, with the operations
+    of the numpy path in its order (:func:`_row_norms` sums the squares from the
+    first), so the values are the same.
+    """
+    if len(a_mat) <= _SMALL_DEDUPE:
+        a_rows = a_mat.tolist()
+        norms = [_norm(row) for row in a_rows]
+        if all(n == n for n in norms):
+            return _normalised_lists(a_rows, b_vec.tolist(), norms, a_mat.shape[1])
+    norms = _row_norms(a_mat)
+    zero = norms <= TOL * max(1.0, float(norms.max(initial=0.0)))
+    if zero.any():
+        if (b_vec[zero] > TOL).any():
+            return None
+        a_mat, b_vec, norms = a_mat[~zero], b_vec[~zero], norms[~zero]
+    # [A / |A_i|, b / |A_i|] in one division.
+    return _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1) / norms[:, None])
+
+
+def _norm(row: list) -> float:
+    """Return the norm of a list of floats as :func:`_row_norms` does (squares summed in order)."""
+    total = row[0] * row[0]
+    for x in row[1:]:
+        total += x * x
+    return math.sqrt(total)
+
+
+def _normalised_lists(a_rows: list, b_list: list, norms: list, d: int
+                      ) -> Optional[np.ndarray]:
+    """Return :func:`_normalised_rows` of rows, offsets and norms given as Python floats."""
+    limit = TOL * max(1.0, max(norms, default=0.0))
+    rows = []
+    for row, b, n in zip(a_rows, b_list, norms):
+        if n > limit:
+            rows.append([x / n for x in row] + [b / n])
+        elif b > TOL:             # a zero row that no point satisfies
+            return None
+    keep = _first_rows(rows, 1e-9) if len(rows) > 1 else range(len(rows))
+    return np.array([rows[i] for i in keep], dtype=float).reshape(-1, d + 1)
+
+
 @dataclass(frozen=True)
 class ImpulseSet:
     r"""
@@ -629,14 +678,9 @@ class ImpulseSet:
         a_mat = np.asarray(a_mat, dtype=float)
         b_vec = np.asarray(b_vec, dtype=float)
         d = a_mat.shape[1]
-        norms = _row_norms(a_mat)
-        zero = norms <= TOL * max(1.0, float(norms.max(initial=0.0)))
-        if zero.any():
-            if (b_vec[zero] > TOL).any():
-                return cls._empty(d)
-            a_mat, b_vec, norms = a_mat[~zero], b_vec[~zero], norms[~zero]
-        # [A / |A_i|, b / |A_i|] in one division.
-        rows = _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1) / norms[:, None])
+        rows = _normalised_rows(a_mat, b_vec)
+        if rows is None:
+            return cls._empty(d)
         a_mat, b_vec = rows[:, :d], rows[:, d]
         k = len(a_mat)
         subsets = _subset_dets(a_mat) if k >= d else None

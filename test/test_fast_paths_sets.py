@@ -251,3 +251,82 @@ def test_seating_sets_and_target_cones_match_the_replaced_code(make, mu):
             assert (a.shape == b.shape and a.tobytes() == b.tobytes()) if \
                 isinstance(a, np.ndarray) else a == b, field
         assert got.cross_maps.flags.c_contiguous
+
+
+# ----------------------------------------------------------------------------------------------
+# The model and the set inequalities in plain floats, against the plain formulas
+# ----------------------------------------------------------------------------------------------
+
+def _ref_normalised(a_mat, b_vec):
+    """Return the rows of ``from_h`` before its vertices: the plain numpy formulas, or None."""
+    norms = np.linalg.norm(a_mat, axis=1)
+    zero = norms <= 1e-9 * max(1.0, float(np.max(norms, initial=0.0)))
+    if np.any(b_vec[zero] > 1e-9):
+        return None
+    rows = np.hstack([a_mat[~zero], b_vec[~zero, None]]) / norms[~zero, None]
+    return rows[_first_rows_broadcast(rows, 1e-9)] if len(rows) > 1 else rows
+
+
+def test_set_rows_normalise_as_the_plain_formulas():
+    rng = np.random.default_rng(12)
+    for trial in range(4000):
+        d = 3 if trial % 3 else 2
+        k = int(rng.integers(0, 14))
+        a = rng.normal(size=(k, d)) * 10.0 ** rng.uniform(-3, 3, size=(k, 1))
+        b = rng.normal(size=k)
+        if k:
+            pick = rng.random(k)
+            a[pick < 0.15] *= 1e-12                                   # zero rows
+            b[pick < 0.08] = -np.abs(b[pick < 0.08])                  # ... most satisfiable
+            copy = rng.integers(0, k, size=k)
+            dup = pick > 0.8
+            a[dup], b[dup] = 3.0 * a[copy[dup]], 3.0 * b[copy[dup]]   # repeated planes
+            if trial % 50 == 0:
+                a[0, 0] = [np.nan, np.inf][trial % 100 // 50]
+        want = _ref_normalised(a, b)
+        got = polyhedra._normalised_rows(a, b)
+        if want is None:
+            assert got is None
+            continue
+        assert got.shape == want.shape and got.flags.c_contiguous
+        assert got.tobytes() == want.tobytes()
+
+
+def test_contact_jacobians_are_the_stacked_rows():
+    from seating_planner.geometry import cross2
+    from seating_planner.model import contact_jacobians, rot90
+    rng = np.random.default_rng(3)
+    for nc in (1, 2, 3, 5):
+        for _ in range(200):
+            points = rng.normal(size=(nc, 2)) * 10.0 ** rng.uniform(-3, 1)
+            normals = rng.normal(size=(nc, 2))
+            tangents = rot90(normals)
+            for dof in (2, 3):
+                w_n, w_t = contact_jacobians(points, normals, dof)
+                for got, direction in ((w_n, normals), (w_t, tangents)):
+                    want = np.array([*direction.T, cross2(points, direction)][:dof],
+                                    order='F' if dof == 3 else 'C')
+                    assert got.shape == want.shape and got.strides == want.strides
+                    assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize('make', PROBLEMS)
+def test_frozen_instances_are_what_the_constructors_make(make):
+    import dataclasses
+    from seating_planner.model import DiscreteModel, frozen_instance
+    from seating_planner.seating_set import PaperForm, SeatingSetResult
+    problem = make()
+    result = compute_seating_set(problem)
+    built = [(DiscreteModel, result.model), (SeatingSetResult, result)]
+    if result.paper_form is not None:
+        built.append((PaperForm, result.paper_form))
+    for cls, obj in built:
+        assert not hasattr(cls, '__post_init__')
+        values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(cls)}
+        assert vars(obj) == values                          # every field, nothing else
+        plain = cls(**values)
+        assert vars(plain).keys() == vars(obj).keys()
+        assert all(vars(plain)[k] is v for k, v in values.items())
+        assert frozen_instance(cls, **values).__dict__.keys() == vars(plain).keys()
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.__setattr__(next(iter(values)), None)
