@@ -88,6 +88,12 @@ MAX_RANKED_RUNS = 256
 #: A zero lower magnitude bound is floored at this fraction of the upper bound.
 MAGNITUDE_FLOOR = 1e-3
 
+#: Partitions of at most this many pieces (a few runs, so candidates of a few kilobytes)
+#: are memoised 256 at a time, larger ones 16 (up to MAX_RANKED_RUNS runs of candidates
+#: each).  A subdivision's breaks are dyadic, so a fixture's partitions recur: 800
+#: jumping poses of benchmarks/bench_stages.py that never repeat gave 167 distinct ones.
+MEMO_PIECES = 32
+
 #: What numpy.nan_to_num puts for -inf.
 _NEG_FINITE = -np.finfo(float).max
 
@@ -490,16 +496,41 @@ def _candidates(runs: List[_Run], table: ArcLengthTable) -> Tuple[np.ndarray, ..
     return run_id, seg, t0, t1, tau, ell, tangent, speed
 
 
-@functools.lru_cache(maxsize=16)
+def _memoised_candidates(boundary: Boundary, pieces: tuple
+                         ) -> Optional[Tuple[np.ndarray, ...]]:
+    """
+    Return :func:`_build_candidates`, memoised on the boundary and the partition.
+
+    Region pieces are immutable and hashable, so a plan whose push region has
+    the pieces of an earlier one (a warm-started region, or a pose whose
+    subdivision ends in the same breaks) does not place its candidates again;
+    the values are the same either way (the arc-length table is
+    :meth:`ArcLengthTable.cached`).  Partitions of at most
+    :data:`MEMO_PIECES` pieces go to :func:`_pose_free_candidates` (256 of them),
+    larger ones to :func:`_large_pose_free_candidates` (16).
+    """
+    if len(pieces) <= MEMO_PIECES:
+        return _pose_free_candidates(boundary, pieces)
+    return _large_pose_free_candidates(boundary, pieces)
+
+
+@functools.lru_cache(maxsize=256)
 def _pose_free_candidates(boundary: Boundary, pieces: tuple
                           ) -> Optional[Tuple[np.ndarray, ...]]:
+    """Return :func:`_build_candidates` of a partition of few pieces, memoised."""
+    return _build_candidates(boundary, pieces)
+
+
+@functools.lru_cache(maxsize=16)
+def _large_pose_free_candidates(boundary: Boundary, pieces: tuple
+                                ) -> Optional[Tuple[np.ndarray, ...]]:
+    """Return :func:`_build_candidates` of a partition of many pieces, memoised."""
+    return _build_candidates(boundary, pieces)
+
+
+def _build_candidates(boundary: Boundary, pieces: tuple) -> Optional[Tuple[np.ndarray, ...]]:
     """
     Return the candidates of a partition and everything about them that ignores the pose.
-
-    Memoised on the boundary and the partition (region pieces are immutable
-    and hashable), so a plan whose push region was warm-started (the same
-    pieces) does not place its candidates again; the values are the same
-    either way (the arc-length table is :meth:`ArcLengthTable.cached`).
 
     Returns
     -------
@@ -595,7 +626,7 @@ def rank_push_points(boundary: Boundary, pose: npt.ArrayLike, target: ImpulseSet
     mu = as_friction(pusher_friction, 'pusher.friction')
     if target.empty:
         return ()
-    found = _pose_free_candidates(boundary, region.pieces)
+    found = _memoised_candidates(boundary, region.pieces)
     if found is None:
         return ()
     run_id, seg, tau, ell, run_lengths, pos_tol, pos_term, frame, finite = found

@@ -533,3 +533,22 @@ def test_arc_length_table_matches_separate_evaluations(name):
         assert np.array_equal(speed, np.linalg.norm(tangent, axis=1))
         assert np.array_equal(boundary.normals_from_tangents(tangent, speed),
                               boundary.inward_normal(seg, tau), equal_nan=True)
+
+
+@pytest.mark.parametrize('memo_pieces', [0, 10 ** 6])
+def test_both_candidate_memos_give_the_built_candidates(monkeypatch, memo_pieces):
+    from seating_planner import ranking
+    part, _, region = _case('egg')
+    monkeypatch.setattr(ranking, 'MEMO_PIECES', memo_pieces)
+    ranking._pose_free_candidates.cache_clear()
+    ranking._large_pose_free_candidates.cache_clear()
+    built = ranking._build_candidates(part.boundary, region.pieces)
+    for _ in range(2):
+        got = ranking._memoised_candidates(part.boundary, region.pieces)
+        assert len(got) == len(built)
+        for x, y in zip(got, built):
+            assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+    small, large = (ranking._pose_free_candidates.cache_info(),
+                    ranking._large_pose_free_candidates.cache_info())
+    used, unused = (large, small) if memo_pieces == 0 else (small, large)
+    assert (used.hits, used.misses, unused.currsize) == (1, 1, 0)
