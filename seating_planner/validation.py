@@ -6,6 +6,7 @@ shapes, unit normals); ``check_*`` refuse values outside the ranges the solvers
 handle, once per plan (:func:`check_limits`). Every error names the field.
 """
 
+import functools
 import math
 from typing import Any, Optional, Sequence, TYPE_CHECKING
 
@@ -254,7 +255,19 @@ def check_part(part: 'Part') -> None:
         check_magnitude(part.velocity, 'part.velocity')
         check_magnitude(part.pose[:2], 'part.pose')
     if part.boundary is not None:
-        check_magnitude(part.boundary.points, 'part.boundary.points')
+        _check_boundary(part.boundary)
+
+
+@functools.lru_cache(maxsize=64)
+def _check_boundary(boundary: Any) -> None:
+    """
+    Refuse boundary points above :data:`MAX_MAGNITUDE` (``part.boundary.points``).
+
+    Memoised on the boundary (it hashes its points), which does not depend on the
+    pose: a node replanning every new pose checks its points once.  A refused
+    boundary raises every time (an exception is not memoised).
+    """
+    check_magnitude(boundary.points, 'part.boundary.points')
 
 
 def check_limits(scenario: 'Scenario') -> None:

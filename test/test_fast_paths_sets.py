@@ -330,3 +330,17 @@ def test_frozen_instances_are_what_the_constructors_make(make):
         assert frozen_instance(cls, **values).__dict__.keys() == vars(plain).keys()
         with pytest.raises(dataclasses.FrozenInstanceError):
             obj.__setattr__(next(iter(values)), None)
+
+
+def test_memoised_boundary_check_refuses_every_time():
+    from seating_planner.errors import InvalidInputError
+    from seating_planner.geometry import Boundary
+    from seating_planner.model import Part
+    from seating_planner.validation import check_part, MAX_MAGNITUDE
+    square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+    far = [[x * 2.0 * MAX_MAGNITUDE, y] for x, y in square]
+    for _ in range(2):
+        check_part(Part(1.0, 1.0, boundary=Boundary('polygon', np.array(square))))
+        with pytest.raises(InvalidInputError) as info:
+            check_part(Part(1.0, 1.0, boundary=Boundary('polygon', np.array(far))))
+        assert info.value.field == 'part.boundary.points'
