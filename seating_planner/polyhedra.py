@@ -119,9 +119,12 @@ def _first_rows(rows: list, tol: float) -> list:
     limits = [tol * max(1.0, max(map(abs, row))) for row in rows]
     keep = []
     for i, row in enumerate(rows):
+        first = row[0]
         for j in range(i):
-            limit = limits[j]
-            for x, y in zip(row, rows[j]):
+            other, limit = rows[j], limits[j]
+            if not abs(first - other[0]) <= limit:
+                continue    # the usual case, decided by the first component
+            for x, y in zip(row, other):
                 if not abs(x - y) <= limit:
                     break
             else:           # every component within the limit: a duplicate of row j
