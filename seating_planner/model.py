@@ -7,7 +7,7 @@ A :class:`Problem` (part, contacts, time step) becomes the paper's matrices with
 
 from dataclasses import dataclass, field
 import functools
-from typing import Any, Optional, Sequence, Tuple, Type, TYPE_CHECKING, TypeVar
+from typing import Optional, Sequence, Tuple, TYPE_CHECKING
 
 import numpy as np
 
@@ -21,23 +21,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from seating_planner.geometry import Boundary
 
 PART_KINDS = ('body', 'point')
-
-_T = TypeVar('_T')
-
-
-def frozen_instance(cls: Type[_T], **values: Any) -> _T:
-    """
-    Return ``cls(**values)`` for a frozen dataclass without ``__post_init__``, in one step.
-
-    A frozen dataclass's ``__init__`` sets each field through
-    ``object.__setattr__``; this fills the new instance's dictionary at once
-    (about a microsecond instead of three for the model's fourteen fields).
-    ``values`` must name every field: the result is then the same object the
-    constructor makes (a test compares them).
-    """
-    instance = object.__new__(cls)
-    vars(instance).update(values)
-    return instance
 
 
 def rot90(v: np.ndarray) -> np.ndarray:
@@ -422,9 +405,8 @@ def build_model(problem: Problem) -> DiscreteModel:
     arrays = [w_n, w_t, w_f, u_mat, b_mat, p_mat, a_vec, psi, nu, mu]
     for arr in arrays:
         arr.setflags(write=False)
-    return frozen_instance(DiscreteModel, M=m_mat, M_inv=m_inv, W_n=w_n, W_t=w_t, W_f=w_f,
-                           E=e_mat, U=u_mat, B=b_mat, P=p_mat, a=a_vec, psi=psi, nu=nu, h=h,
-                           mu=mu)
+    return DiscreteModel(M=m_mat, M_inv=m_inv, W_n=w_n, W_t=w_t, W_f=w_f, E=e_mat, U=u_mat,
+                         B=b_mat, P=p_mat, a=a_vec, psi=psi, nu=nu, h=h, mu=mu)
 
 
 @functools.lru_cache(maxsize=8)

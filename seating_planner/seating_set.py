@@ -53,8 +53,7 @@ from scipy import sparse
 from scipy.optimize import nnls
 
 from seating_planner.errors import DegenerateFixtureError, SolverError
-from seating_planner.model import (
-    build_model, contact_jacobians, DiscreteModel, frozen_instance, Problem)
+from seating_planner.model import build_model, contact_jacobians, DiscreteModel, Problem
 from seating_planner.polyhedra import ImpulseSet, singular_value_bounds
 
 #: Tangential speeds below this (relative to the end-of-step speed scale) count
@@ -205,8 +204,7 @@ def _paper_form(model: DiscreteModel, signs: np.ndarray) -> PaperForm:
         raise DegenerateFixtureError('the reduced matrix K of eq (21) is singular') from exc
     for arr in (k_mat, kinv_p, minus_kinv_a):
         arr.setflags(write=False)
-    return frozen_instance(PaperForm, K=k_mat, rows=labels, KinvP=kinv_p,
-                           minus_Kinv_a=minus_kinv_a)
+    return PaperForm(K=k_mat, rows=labels, KinvP=kinv_p, minus_Kinv_a=minus_kinv_a)
 
 
 @functools.lru_cache(maxsize=256)
@@ -356,8 +354,7 @@ def compute_seating_set(problem: Problem, model: Optional[DiscreteModel] = None,
                   'undefined there and the set has a friction-cone edge pair instead')
     for arr in (nu_plus, v_t, signs):
         arr.setflags(write=False)
-    return frozen_instance(
-        SeatingSetResult,
+    return SeatingSetResult(
         seating_set=seating, stable_seating_set=stable,
         frictional_stable_seating_set=stable_frictional, nu_plus=nu_plus,
         tangential_velocity=v_t, sliding=signs, generator_contacts=tuple(labels),

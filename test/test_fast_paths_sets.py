@@ -310,28 +310,6 @@ def test_contact_jacobians_are_the_stacked_rows():
                     assert got.tobytes() == want.tobytes()
 
 
-@pytest.mark.parametrize('make', PROBLEMS)
-def test_frozen_instances_are_what_the_constructors_make(make):
-    import dataclasses
-    from seating_planner.model import DiscreteModel, frozen_instance
-    from seating_planner.seating_set import PaperForm, SeatingSetResult
-    problem = make()
-    result = compute_seating_set(problem)
-    built = [(DiscreteModel, result.model), (SeatingSetResult, result)]
-    if result.paper_form is not None:
-        built.append((PaperForm, result.paper_form))
-    for cls, obj in built:
-        assert not hasattr(cls, '__post_init__')
-        values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(cls)}
-        assert vars(obj) == values                          # every field, nothing else
-        plain = cls(**values)
-        assert vars(plain).keys() == vars(obj).keys()
-        assert all(vars(plain)[k] is v for k, v in values.items())
-        assert frozen_instance(cls, **values).__dict__.keys() == vars(plain).keys()
-        with pytest.raises(dataclasses.FrozenInstanceError):
-            obj.__setattr__(next(iter(values)), None)
-
-
 def test_memoised_boundary_check_refuses_every_time():
     from seating_planner.errors import InvalidInputError
     from seating_planner.geometry import Boundary
