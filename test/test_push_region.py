@@ -353,6 +353,41 @@ def test_separation_needs_the_sum_of_candidates():
     assert not separated_from_cone(inside[None], gens, facets)[0]
 
 
+def _summed_candidates_separate(rays, gens, facets, margin=1e-7):
+    """Run the separating-plane test of one cone plainly, a loop over the candidates."""
+    cu = rays / np.linalg.norm(rays, axis=1)[:, None]
+    cands = [np.cross(cu[i], cu[j]) for i in range(4) for j in range(i + 1, 4)]
+    cands += [np.cross(c, s) for c in cu for s in gens] + list(facets)
+    h = np.zeros(3)
+    for cand in cands:
+        norm = np.linalg.norm(cand)
+        if norm <= 1e-12:
+            continue
+        unit = cand / norm
+        feasible = np.all(cu @ unit <= 1e-12) and np.all(gens @ unit >= -1e-12)
+        flipped = np.all(cu @ unit >= -1e-12) and np.all(gens @ unit <= 1e-12)
+        h += (float(feasible) - float(flipped)) * unit
+    size = np.linalg.norm(h)
+    return bool(size > 1e-12 and np.all(cu @ h / size < -margin)
+                and np.all(gens @ h / size >= -1e-9))
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_separation_of_a_batch_is_the_plain_test_of_each_cone(seed):
+    """Batches of any size (one cone too) give the one-cone-at-a-time loop's answers."""
+    rng = np.random.default_rng(seed)
+    gens = rng.normal(size=(3 + seed, 3))
+    gens /= np.linalg.norm(gens, axis=1)[:, None]
+    facets = target_cone(ImpulseSet.translated_cone(np.zeros(3), gens)).facets
+    rays = rng.normal(size=(200, 4, 3))
+    rays[::3] = rays[::3, :1] + 0.2 * rays[::3]          # narrow cones: more of them separated
+    plain = np.array([_summed_candidates_separate(r, gens, facets) for r in rays])
+    assert 10 < np.count_nonzero(plain) < len(rays) - 10
+    assert np.array_equal(separated_from_cone(rays, gens, facets), plain)
+    for size in (1, 2, 7):
+        assert np.array_equal(separated_from_cone(rays[:size], gens, facets), plain[:size])
+
+
 @pytest.mark.parametrize('seed', range(5))
 def test_touching_cones_are_not_separated(seed):
     """C shares one ray with K: a weak separating plane exists, a strict one does not."""

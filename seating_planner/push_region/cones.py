@@ -67,8 +67,8 @@ class TargetCone:
         half-space :math:`A_k x \le 0` meets S.
     a_t, b, parallel_blocks : numpy.ndarray
         ``(3, f)`` :math:`A^T`, ``(f, 1)`` b and ``(f, 1)`` bool (the rows that
-        :meth:`ImpulseSet.ray_intervals` treats as blocking a parallel ray), for
-        :func:`_rays_meet`.
+        :meth:`ImpulseSet.ray_intervals` treats as blocking a parallel ray; None
+        when there is none), for :func:`_rays_meet`.
 
     """
 
@@ -120,9 +120,10 @@ def target_cone(target: ImpulseSet) -> TargetCone:
         facets = np.vstack([pairs, -pairs])
         facets = facets[np.all(facets @ gens.T >= -_DOT_TOL, axis=1)]
     a_mat = np.asarray(target.A, dtype=float)
+    parallel_blocks = (b_vec > TOL * (1.0 + np.abs(b_vec)))[:, None]
     return TargetCone(False, False, gens, facets, _cross_maps(gens),
                       a_mat[b_vec > 1e-9 * scale], np.ascontiguousarray(a_mat.T), b_vec[:, None],
-                      (b_vec > TOL * (1.0 + np.abs(b_vec)))[:, None])
+                      parallel_blocks if parallel_blocks.any() else None)
 
 
 #: Row k of the map of s (k-th component of c in c x s), as columns of [0, s, -s]:
@@ -153,16 +154,18 @@ def _rays_meet(g: np.ndarray, target: ImpulseSet, cone: TargetCone) -> np.ndarra
         t_min, t_max = target.ray_intervals(g)
         return t_min <= t_max
     ag = np.ascontiguousarray((g @ cone.a_t).T)                        # (f, n)
-    gx, gy, gz = g[:, 0], g[:, 1], g[:, 2]
+    gx, gy, gz = g.T
     tol = TOL * np.sqrt(gx * gx + gy * gy + gz * gz)
     pos = ag > tol
     neg = ag < -tol
-    ratio = np.divide(cone.b, ag, out=np.zeros_like(ag), where=pos | neg)
-    lower = np.maximum.reduce(np.where(pos, ratio, -np.inf), axis=0)
-    upper = np.minimum.reduce(np.where(neg, ratio, np.inf), axis=0)
-    meets = np.maximum(lower, 0.0) <= upper
-    if cone.parallel_blocks.any():      # a facet with b > 0 that the ray runs parallel to
-        meets &= ~np.logical_or.reduce(~(pos | neg) & cone.parallel_blocks, axis=0)
+    crossing = pos | neg
+    # The quotients of the other rows are left uninitialised: the reductions skip them.
+    ratio = np.divide(cone.b, ag, out=None, where=crossing)
+    lower = np.maximum.reduce(ratio, axis=0, where=pos, initial=0.0)
+    upper = np.minimum.reduce(ratio, axis=0, where=neg, initial=np.inf)
+    meets = lower <= upper
+    if cone.parallel_blocks is not None:     # a facet with b > 0 that the ray runs parallel to
+        meets &= ~np.logical_or.reduce(cone.parallel_blocks & ~crossing, axis=0)
     return meets
 
 
@@ -247,13 +250,13 @@ def separated_from_cone(rays: np.ndarray, generators: np.ndarray, facets: np.nda
     return _separated_unit(unit, generators, facets, margin, cross_maps)
 
 
-#: Gather indices of the pair cross products of :func:`_separated_unit`: the flat
-#: ``(m, 12)`` unit rays taken at these ``(4, 6, 3)`` indices give the factors
-#: ``a_y, b_z, a_z, b_y`` (and cyclically) of ``a x b = a_yz b_zx - a_zx b_yz``.
-_PAIR_GATHER = np.stack([3 * _PAIR_I[:, None] + np.array([1, 2, 0]),
-                         3 * _PAIR_J[:, None] + np.array([2, 0, 1]),
-                         3 * _PAIR_I[:, None] + np.array([2, 0, 1]),
-                         3 * _PAIR_J[:, None] + np.array([1, 2, 0])])
+#: Rows of the transposed unit rays of :func:`_separated_unit` (``(12, m)``, component k
+#: of ray i in row ``3 i + k``) that give, taken at these ``(4, 3, 6)`` indices, the
+#: factors ``a_y, b_z, a_z, b_y`` (and cyclically, per component) of the pair cross
+#: products ``a x b = a_yzx b_zxy - a_zxy b_yzx`` of the pairs (:data:`_PAIR_I`, :data:`_PAIR_J`).
+_NEXT, _AFTER = np.array([[1], [2], [0]]), np.array([[2], [0], [1]])
+_PAIR_ROWS = np.stack([3 * _PAIR_I + _NEXT, 3 * _PAIR_J + _AFTER,
+                       3 * _PAIR_I + _AFTER, 3 * _PAIR_J + _NEXT])
 
 
 def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -266,30 +269,48 @@ def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
 
 
+def _dot3_first(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Return ``u . v`` over the first axis (length 3): :func:`_dot3`'s arithmetic."""
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
 def _separated_unit(cu: np.ndarray, generators: np.ndarray, facets: np.ndarray, margin: float,
                     cross_maps: np.ndarray) -> np.ndarray:
-    """:func:`separated_from_cone` of unit rays ``cu (m, 4, 3)``, all pieces at once."""
+    """
+    :func:`separated_from_cone` of unit rays ``cu (m, 4, 3)``, all pieces at once.
+
+    The arrays are laid out with the components first and the pieces last
+    (``(3, candidates, m)``), so that numpy's loops run over the pieces and the
+    reductions over the constraints are not along a short last axis.  The sum
+    of the weighted candidates runs over an outer axis, in the candidates'
+    order, for every m (numpy's pairwise summation is for the innermost axis).
+    """
     m, g, f = cu.shape[0], generators.shape[0], facets.shape[0]
-    pair = cu.reshape(m, 12)[:, _PAIR_GATHER]                          # (m, 4, 6, 3)
     q = 6 + 4 * g + f
-    cand = np.empty((m, q, 3))
-    np.subtract(pair[:, 0] * pair[:, 1], pair[:, 2] * pair[:, 3], out=cand[:, :6])
-    cand[:, 6:6 + 4 * g] = (cu.reshape(4 * m, 3) @ cross_maps).reshape(m, 4 * g, 3)
-    cand[:, 6 + 4 * g:] = facets
-    norm = np.sqrt(_dot3(cand, cand))                                  # (m, q)
-    cand /= np.maximum(norm, 1e-300)[..., None]
-    # Constraints of D as v . h <= 0: v = c_i and v = -s_j.
-    cons = np.empty((m, 4 + g, 3))
-    cons[:, :4] = cu
-    np.negative(generators, out=cons[:, 4:])
-    dots = _dot3(cons[:, :, None, :], cand[:, None, :, :])            # (m, 4 + g, q)
-    weight = np.where(norm > 1e-12, (dots.max(axis=1) <= _DOT_TOL) * 1.0
-                      - (dots.min(axis=1) >= -_DOT_TOL), 0.0)
-    h = (weight[..., None] * cand).sum(axis=1)                         # (m, 3)
-    size = np.sqrt(_dot3(h, h))
-    check = _dot3(h[:, None, :], cons) / np.maximum(size, 1e-300)[:, None]
-    return ((size > 1e-12) & (check[:, :4].max(axis=1) < -margin)
-            & (check[:, 4:].max(axis=1) <= 1e-9))
+    rows = cu.reshape(m, 12).T                                        # (12, m)
+    cand = np.empty((3, q, m))
+    pair = rows[_PAIR_ROWS]                                           # (4, 3, 6, m)
+    np.subtract(pair[0] * pair[1], pair[2] * pair[3], out=cand[:, :6])
+    cand[:, 6:6 + 4 * g] = (cu.reshape(4 * m, 3) @ cross_maps).reshape(m, 4 * g, 3).T
+    cand[:, 6 + 4 * g:] = facets.T[:, :, None]
+    norm = np.sqrt(_dot3_first(cand, cand))                           # (q, m)
+    cand /= np.maximum(norm, 1e-300)
+    # Constraints of D as v . h <= 0: v = c_i and v = -s_j; then h itself (for |h|).
+    cons = np.empty((3, 5 + g, m))
+    cons[:, :4] = rows.reshape(4, 3, m).transpose(1, 0, 2)
+    np.negative(generators.T[:, :, None], out=cons[:, 4:4 + g])
+    dots = _dot3_first(cons[:, :4 + g, None, :], cand[:, None, :, :])   # (4 + g, q, m)
+    feasible = np.subtract(dots.max(axis=0) <= _DOT_TOL, dots.min(axis=0) >= -_DOT_TOL,
+                           dtype=float)                               # 1: h, -1: -h, 0: neither
+    weight = np.where(norm > 1e-12, feasible, 0.0)
+    terms = np.empty((q, 3, m))
+    np.multiply(weight[:, None, :], cand.transpose(1, 0, 2), out=terms)
+    terms.sum(axis=0, out=cons[:, 4 + g])                             # h, (3, m)
+    dots = _dot3_first(cons[:, 4 + g, None, :], cons)                 # (5 + g, m), then |h|^2
+    size = np.sqrt(dots[4 + g])
+    check = dots[:4 + g] / np.maximum(size, 1e-300)
+    return ((size > 1e-12) & (check[:4].max(axis=0) < -margin)
+            & (check[4:].max(axis=0) <= 1e-9))
 
 
 #: The cones a piece is tested with, as rows of its rays: the piece cone (rays 0-3 of
@@ -329,8 +350,9 @@ def _classify(rays: np.ndarray, valid: np.ndarray, target: ImpulseSet,
     if cone.whole or meets.all():
         return status
     rest = np.flatnonzero(~meets)
-    unit = rays[rest]
-    unit = unit / np.sqrt(_dot3(unit, unit))[..., None]              # (m, 4 or 8, 3)
+    unit = rays[rest]                                                 # (m, 4 or 8, 3)
+    square = unit * unit
+    unit = unit / np.sqrt(square[..., 0] + square[..., 1] + square[..., 2])[..., None]
     cones = _CONES[unit.shape[1]]
     # A cone is a candidate when none of its generators meets S.
     cand = (~ray_meets[rest][:, cones]).all(axis=2)                   # (m, cones)

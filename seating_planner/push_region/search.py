@@ -299,11 +299,13 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
     The descendants down to the deepest cached level ``level + k`` with at most
     :data:`LOOKAHEAD_PIECES` pieces in all are classified with them (one call
     instead of ``k + 1``: a level of a few pieces costs mostly numpy call
-    overhead).  The search visits only the children of undecided pieces, all of
-    them among these; a piece's status does not depend on the batch it is
-    classified in, so the search and its result are the same.  The statuses
-    go to ``found.known`` (rows of the flat piece cache, -1 where not
-    classified); returns ``level + k``.
+    overhead).  The search visits only the children of undecided pieces at
+    least ``res`` long (:func:`_final_status` makes the shorter ones partial),
+    all of them among these: so ``k`` stops at the first level whose
+    descendants are all shorter than ``res``.  A piece's status does not
+    depend on the batch it is classified in, so the search and its result are
+    the same.  The statuses go to ``found.known`` (rows of the flat piece
+    cache, -1 where not classified); returns ``level + k``.
     """
     depth = 0
     while ((depth + 1) < MAX_LEVEL - level
@@ -312,10 +314,26 @@ def _classify_ahead(levels, level: int, index: np.ndarray, cos: float, sin: floa
         depth += 1
     _, rays, valid, length, offsets = levels.flat()
     scale, shift = _descendants(offsets, level, depth)
-    rows = (index[:, None] * scale + shift).ravel()
+    rows = index[:, None] * scale + shift                       # (pieces, descendants)
+    if depth:
+        depth = _deepest_split(length[rows] >= res, depth)
+        rows = rows[:, :2 ** (depth + 1) - 1]
+    rows = rows.ravel()
     found.record(rows, _final_status(_rotate_rays(rays[rows], cos, sin), valid[rows],
                                      length[rows], target, cone, res), len(valid))
     return level + depth
+
+
+def _deepest_split(long: np.ndarray, depth: int) -> int:
+    """
+    Return the deepest level (relative) of :func:`_descendants` that the search can reach.
+
+    ``long``: ``(pieces, 2^(depth + 1) - 1)``, whether each descendant is at least the
+    resolution long.  Level ``d + 1`` is reached only through a long piece of level ``d``.
+    """
+    starts = 2 ** np.arange(depth + 1) - 1                     # first column of each level
+    reached = np.logical_or.reduceat(long.any(axis=0), starts)
+    return int(np.argmin(reached)) if not reached.all() else depth
 
 
 @functools.lru_cache(maxsize=256)
