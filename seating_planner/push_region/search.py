@@ -170,7 +170,7 @@ def _recertified(warm_start: Optional[PushRegionResult], key: tuple, cos: float,
         return None, None
     status = _final_status(_rotate_rays(tree.rays, cos, sin), tree.valid, tree.length,
                            target, cone, res)
-    if not np.array_equal(status, tree.status):
+    if not (status == tree.status).all():            # the same shape: one per tree piece
         rows = tree.rows
         return None, None if rows is None else (rows, status[:len(rows)])
     return PushRegionResult(
@@ -208,10 +208,13 @@ class _Search:
             self.known = known
         self.known[rows] = status
 
-    def classified(self, rows: np.ndarray) -> bool:
-        """Return whether every one of these rows of the flat piece cache has a status."""
+    def statuses(self, rows: np.ndarray) -> Optional[np.ndarray]:
+        """Return the statuses of these rows of the flat piece cache (None: one has none)."""
         known = self.known
-        return known is not None and rows.max() < len(known) and not (known[rows] < 0).any()
+        if known is None or rows.max() >= len(known):
+            return None
+        status = known[rows]
+        return None if (status < 0).any() else status
 
 
 def _subdivide(levels, n: int, cos: float, sin: float,
@@ -238,10 +241,11 @@ def _subdivide(levels, n: int, cos: float, sin: float,
     while True:
         if body is None:
             rows = levels.flat()[-1][level] + index
-            if level > covered and not found.classified(rows):
+            status = found.known[rows] if level <= covered else found.statuses(rows)
+            if status is None:
                 covered = _classify_ahead(levels, level, index, cos, sin, target, cone, res,
                                           found)
-            status = found.known[rows]
+                status = found.known[rows]
         else:
             rays, valid, length = levels.pieces(body)
             status = _final_status(_rotate_rays(rays, cos, sin), valid, length, target, cone,
