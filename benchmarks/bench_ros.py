@@ -264,8 +264,10 @@ def stall_probe(seconds: float) -> int:
     The loop sleeps 1 ms at a time (it needs almost no CPU) and records every
     wake-up later than 5 ms after the previous one: stalls that any process
     on the machine suffers (virtual CPU not scheduled, host contention),
-    whatever the node does.  Prints one line ``stalls N20 N10 MAX_MS``.
+    whatever the node does.  Prints ``ready`` once started, then one line
+    ``stalls N20 N10 MAX_MS``.
     """
+    print('ready', flush=True)
     gaps = []
     end = time.perf_counter() + seconds
     last = time.perf_counter()
@@ -366,6 +368,10 @@ def main(argv=None) -> int:
                 probe = subprocess.Popen(
                     [sys.executable, __file__, '--stall-probe', str(args.stream_seconds)],
                     stdout=subprocess.PIPE, text=True)
+                # Its start (an interpreter and this script's imports, most of a second of
+                # CPU) once competed with the first 40 poses of the stream: every backlog
+                # of those runs was there.  The stream starts when the probe is ready.
+                probe.stdout.readline()
                 stream = bench_stream(executor, node, args.stream_seconds)
                 stalls = probe.communicate(timeout=60)[0].split()
         wake = wake_penalty(params_file)
