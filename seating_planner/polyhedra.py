@@ -16,131 +16,14 @@ Qhull call (Qhull rejects the flat and coplanar inputs that occur here).
 
 from dataclasses import dataclass
 import functools
-import itertools
 import math
 from typing import Optional, Tuple
 
 import numpy as np
 from scipy.optimize import linprog
 from seating_planner.errors import DegenerateFixtureError
-
-#: Relative tolerance of the geometric predicates.
-TOL = 1e-9
-
-
-def _row_norms(rows: np.ndarray) -> np.ndarray:
-    """
-    Return the Euclidean norms of the last axis, ``(..., d) -> (...)``.
-
-    The arithmetic of :func:`numpy.linalg.norm` with ``axis=-1`` (so the same
-    values to the last bit) without its overhead on tiny arrays.
-    """
-    return np.sqrt(np.add.reduce(rows * rows, axis=-1))
-
-
-def _unit_rows(rows: np.ndarray) -> np.ndarray:
-    return rows / _row_norms(rows)[:, None]
-
-
-def _det_small(rows: list) -> float:
-    """Return the determinant of a 2x2 or 3x3 matrix given as nested lists of floats."""
-    if len(rows) == 2:
-        (a, b), (c, d) = rows
-        return a * d - b * c
-    (a, b, c), (d, e, f), (g, h, i) = rows
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-
-
-def singular_value_bounds(rows: list) -> Tuple[float, float]:
-    r"""
-    Return a lower bound of the least and an upper bound of the largest singular value.
-
-    For a square d x d matrix, d in {2, 3}, given as nested lists of floats:
-    with F the Frobenius norm, :math:`\sigma_{max} \le F` and
-    :math:`|\det| = \prod_i \sigma_i \le \sigma_{min} F^{d-1}`, so
-
-    .. math::
-
-        \sigma_{min} \ge |\det| / F^{d-1}, \qquad \sigma_{max} \le F.
-
-    They replace a singular value decomposition where a matrix is far from
-    singular: the callers ask for twice their threshold, far above the
-    rounding of the determinant and of the singular values (relative 1e-15),
-    and compute the singular values when the bounds do not decide.  Non-finite
-    entries give NaN or 0 bounds, which decide nothing.
-    """
-    frob = math.sqrt(sum(x * x for row in rows for x in row))
-    if frob == 0.0:
-        return 0.0, 0.0
-    return abs(_det_small(rows)) / frob ** (len(rows) - 1), frob
-
-
-@functools.lru_cache(maxsize=64)
-def _strict_lower(n: int) -> np.ndarray:
-    """Return the read-only ``(n, n)`` bool mask of the entries below the diagonal."""
-    mask = np.tri(n, n, k=-1, dtype=bool)
-    mask.setflags(write=False)
-    return mask
-
-
-#: Up to this many rows :func:`_dedupe_rows` compares them in plain Python floats.
-_SMALL_DEDUPE = 12
-
-
-def _dedupe_rows(rows: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    r"""
-    Return the rows of ``rows`` without near-duplicates, keeping first occurrences.
-
-    Row i is dropped when some earlier row j (kept or not) has
-    :math:`\max_c |r_{ic} - r_{jc}| \le tol \max(1, \max_c |r_{jc}|)`.  A few
-    rows (the usual case) are compared in Python floats (:func:`_first_rows`),
-    more with one broadcast; both make the same comparisons of the same values.
-    """
-    rows = np.asarray(rows, dtype=float)
-    n = len(rows)
-    if n < 2:
-        return rows
-    if n <= _SMALL_DEDUPE:
-        keep = _first_rows(rows.tolist(), tol)
-        return rows if len(keep) == n else rows[keep]
-    return rows[_first_rows_broadcast(rows, tol)]
-
-
-def _first_rows_broadcast(rows: np.ndarray, tol: float) -> np.ndarray:
-    """Return the ``(n,)`` bool mask of the rows (``n >= 2``) kept by :func:`_dedupe_rows`."""
-    scale = np.maximum.reduce(np.abs(rows), axis=1, initial=1.0)    # max(1, max_c |r_c|)
-    gap = np.maximum.reduce(np.abs(rows[:, None, :] - rows[None, :, :]), axis=2)
-    close = (gap <= tol * scale) & _strict_lower(len(rows))  # (i, j): row i near an earlier j
-    return ~np.logical_or.reduce(close, axis=1)
-
-
-def _first_rows(rows: list, tol: float) -> list:
-    """Return the indices of the rows (lists of floats) that :func:`_dedupe_rows` keeps."""
-    limits = [tol * max(1.0, max(map(abs, row))) for row in rows]
-    keep = []
-    for i, row in enumerate(rows):
-        first = row[0]
-        for j in range(i):
-            other, limit = rows[j], limits[j]
-            if not abs(first - other[0]) <= limit:
-                continue    # the usual case, decided by the first component
-            for x, y in zip(row, other):
-                if not abs(x - y) <= limit:
-                    break
-            else:           # every component within the limit: a duplicate of row j
-                break
-        else:
-            keep.append(i)
-    return keep
-
-
-@functools.lru_cache(maxsize=256)
-def _combos(k: int, r: int) -> np.ndarray:
-    """All r-subsets of range(k), lexicographic, as a read-only int array ``(C(k, r), r)``."""
-    combos = list(itertools.combinations(range(k), r))
-    out = np.array(combos, dtype=int).reshape(len(combos), r)
-    out.setflags(write=False)
-    return out
+from seating_planner.rows import (
+    dedupe_rows, normalised_rows, row_norms, row_subsets, singular_value_bounds, TOL, unit_rows)
 
 
 @functools.lru_cache(maxsize=256)
@@ -159,7 +42,7 @@ def _pair_cross_index(k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         ``(m,)`` i and j.
 
     """
-    pairs = _combos(k, 2)
+    pairs = row_subsets(k, 2)
     first, second = pairs[:, 0].copy(), pairs[:, 1].copy()
     roll1 = np.array([1, 2, 0])
     roll2 = np.array([2, 0, 1])
@@ -185,8 +68,8 @@ def _null_directions(rows: np.ndarray) -> np.ndarray:
         n[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     else:
         n = np.stack([-rows[:, 0, 1], rows[:, 0, 0]], axis=-1)
-    norm = _row_norms(n)
-    scale = np.multiply.reduce(_row_norms(rows), axis=-1)
+    norm = row_norms(n)
+    scale = np.multiply.reduce(row_norms(rows), axis=-1)
     ok = norm > TOL * np.maximum(scale, 1e-300)
     return np.divide(n, norm[:, None], out=np.zeros_like(n), where=ok[:, None])
 
@@ -195,7 +78,7 @@ def _subset_normals(rows: np.ndarray) -> np.ndarray:
     """
     Return the unit normals of the independent (d-1)-subsets of rows of norm about 1.
 
-    The nonzero rows of ``_null_directions(rows[_combos(k, d - 1)])``, in the
+    The nonzero rows of ``_null_directions(rows[row_subsets(k, d - 1)])``, in the
     same order and with the same values; for d = 3 the cross products of all
     pairs are formed with one gather (:func:`_pair_cross_index`).
 
@@ -212,13 +95,13 @@ def _subset_normals(rows: np.ndarray) -> np.ndarray:
     """
     k, d = rows.shape
     if d != 3:
-        cand = _null_directions(rows[_combos(k, d - 1)])
+        cand = _null_directions(rows[row_subsets(k, d - 1)])
         return cand[np.logical_or.reduce(cand != 0.0, axis=1)]
     index, first, second = _pair_cross_index(k)
     t = rows.ravel()[index]
     n = t[0] * t[1] - t[2] * t[3]                                   # (m, 3)
-    norm = _row_norms(n)
-    row_norm = _row_norms(rows)
+    norm = row_norms(n)
+    row_norm = row_norms(rows)
     ok = norm > TOL * np.maximum(row_norm[first] * row_norm[second], 1e-300)
     # A row that passes has a component of at least norm / sqrt(3): nonzero after division.
     return n[ok] / norm[ok, None]
@@ -264,7 +147,7 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
         The cone is not full-dimensional (the generators span less than R^d).
 
     """
-    gens = _unit_rows(np.asarray(generators, dtype=float))
+    gens = unit_rows(np.asarray(generators, dtype=float))
     d = gens.shape[1]
     # numpy.linalg.matrix_rank(gens, tol=1e-9) >= d, without its overhead: sigma_d(gens)
     # >= sigma_min of its first d rows (a row subset), bounded below by singular_value_bounds.
@@ -273,7 +156,7 @@ def cone_facets(generators: np.ndarray) -> np.ndarray:
         raise DegenerateFixtureError(
             f'the cone of {len(gens)} generators is not full-dimensional in R^{d}')
     normals = _supporting(_subset_normals(gens), gens)
-    return _dedupe_rows(normals).reshape(-1, d)
+    return dedupe_rows(normals).reshape(-1, d)
 
 
 def lineality_split(a_mat: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
@@ -331,7 +214,7 @@ def enumerate_vertices(a_mat: np.ndarray, b_vec: np.ndarray) -> np.ndarray:
 
 def _subset_dets(a_mat: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return the d-subsets of rows ``(C(k, d), d)``, their matrices and absolute determinants."""
-    combos = _combos(*a_mat.shape)
+    combos = row_subsets(*a_mat.shape)
     subs = a_mat[combos]
     return combos, subs, np.abs(np.linalg.det(subs))
 
@@ -371,7 +254,7 @@ def _solve_vertices(a_mat: np.ndarray, b_vec: np.ndarray, combos: np.ndarray,
     x = np.linalg.solve(subs, rhs[..., None])[..., 0]
     scale = 1.0 + np.abs(b_vec).max()
     feasible = np.logical_and.reduce(x @ a_mat.T >= b_vec - 1e-9 * scale, axis=1)
-    return _dedupe_rows(x[feasible], tol=1e-8)
+    return dedupe_rows(x[feasible], tol=1e-8)
 
 
 def extreme_rays(a_mat: np.ndarray) -> np.ndarray:
@@ -383,7 +266,7 @@ def extreme_rays(a_mat: np.ndarray) -> np.ndarray:
     k, d = a_mat.shape
     if k < d - 1:
         return np.zeros((0, d))
-    return _dedupe_rows(_supporting(_subset_normals(a_mat), a_mat))
+    return dedupe_rows(_supporting(_subset_normals(a_mat), a_mat))
 
 
 def _facet_rows(a_mat: np.ndarray, b_vec: np.ndarray, vertices: np.ndarray,
@@ -485,55 +368,6 @@ def _spans_facet(span: list, d: int) -> bool:
         if cx * cx + cy * cy + cz * cz > need * need * (norms2[top] + norms2[j]):
             return True
     return False
-
-
-def _normalised_rows(a_mat: np.ndarray, b_vec: np.ndarray) -> Optional[np.ndarray]:
-    r"""
-    Return the distinct rows :math:`[A_i / |A_i|, b_i / |A_i|]` of the nonzero rows of A.
-
-    Rows with :math:`|A_i| \le 10^{-9} \max(1, \max_j |A_j|)` are zero rows:
-    dropped when :math:`b_i \le 10^{-9}`, and when one is not the set is empty
-    (None).  The others are divided by their norms and deduplicated
-    (:func:`_dedupe_rows`): a C-contiguous ``(k', d + 1)`` array.  A few rows
-    without a NaN (the usual case) are done in Python floats, with the operations
-    of the numpy path in its order (:func:`_row_norms` sums the squares from the
-    first), so the values are the same.
-    """
-    if len(a_mat) <= _SMALL_DEDUPE:
-        a_rows = a_mat.tolist()
-        norms = [_norm(row) for row in a_rows]
-        if all(n == n for n in norms):
-            return _normalised_lists(a_rows, b_vec.tolist(), norms, a_mat.shape[1])
-    norms = _row_norms(a_mat)
-    zero = norms <= TOL * max(1.0, float(norms.max(initial=0.0)))
-    if zero.any():
-        if (b_vec[zero] > TOL).any():
-            return None
-        a_mat, b_vec, norms = a_mat[~zero], b_vec[~zero], norms[~zero]
-    # [A / |A_i|, b / |A_i|] in one division.
-    return _dedupe_rows(np.concatenate([a_mat, b_vec[:, None]], axis=1) / norms[:, None])
-
-
-def _norm(row: list) -> float:
-    """Return the norm of a list of floats as :func:`_row_norms` does (squares summed in order)."""
-    total = row[0] * row[0]
-    for x in row[1:]:
-        total += x * x
-    return math.sqrt(total)
-
-
-def _normalised_lists(a_rows: list, b_list: list, norms: list, d: int
-                      ) -> Optional[np.ndarray]:
-    """Return :func:`_normalised_rows` of rows, offsets and norms given as Python floats."""
-    limit = TOL * max(1.0, max(norms, default=0.0))
-    rows = []
-    for row, b, n in zip(a_rows, b_list, norms):
-        if n > limit:
-            rows.append([x / n for x in row] + [b / n])
-        elif b > TOL:             # a zero row that no point satisfies
-            return None
-    keep = _first_rows(rows, 1e-9) if len(rows) > 1 else range(len(rows))
-    return np.array([rows[i] for i in keep], dtype=float).reshape(-1, d + 1)
 
 
 @dataclass(frozen=True)
@@ -642,7 +476,7 @@ class ImpulseSet:
         if self.empty:
             return np.full(shape, np.inf), np.full(shape, -np.inf)
         ag = g @ self.A.T
-        tol = TOL * _row_norms(g)[..., None]
+        tol = TOL * row_norms(g)[..., None]
         pos = ag > tol
         neg = ag < -tol
         with np.errstate(divide='ignore', invalid='ignore'):
@@ -681,7 +515,7 @@ class ImpulseSet:
         a_mat = np.asarray(a_mat, dtype=float)
         b_vec = np.asarray(b_vec, dtype=float)
         d = a_mat.shape[1]
-        rows = _normalised_rows(a_mat, b_vec)
+        rows = normalised_rows(a_mat, b_vec)
         if rows is None:
             return cls._empty(d)
         a_mat, b_vec = rows[:, :d], rows[:, d]
@@ -779,7 +613,7 @@ class ImpulseSet:
                 sv = np.linalg.svd(gens, compute_uv=False)
                 regular = sv[-1] > 1e-9 * sv[0]
             if regular:
-                normals = _unit_rows(np.linalg.inv(gens.T))
+                normals = unit_rows(np.linalg.inv(gens.T))
         if normals is None:
             normals = cone_facets(gens)
         b_vec = normals @ apex

@@ -54,7 +54,8 @@ from scipy.optimize import nnls
 
 from seating_planner.errors import DegenerateFixtureError, SolverError
 from seating_planner.model import build_model, contact_jacobians, DiscreteModel, Problem
-from seating_planner.polyhedra import ImpulseSet, singular_value_bounds
+from seating_planner.polyhedra import ImpulseSet
+from seating_planner.rows import singular_value_bounds
 
 #: Tangential speeds below this (relative to the end-of-step speed scale) count
 #: as "not sliding" (v_t = 0).

@@ -15,11 +15,13 @@ import math
 import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
 import pytest
-from seating_planner import polyhedra, seating_set
+from seating_planner import polyhedra, rows as row_ops, seating_set
 from seating_planner.errors import DegenerateFixtureError
 from seating_planner.model import build_model
-from seating_planner.polyhedra import _dedupe_rows, _first_rows_broadcast, ImpulseSet
+from seating_planner.polyhedra import ImpulseSet
 from seating_planner.push_region import cones
+from seating_planner.rows import (
+    dedupe_rows, first_rows_broadcast, normalised_rows, singular_value_bounds)
 from seating_planner.seating_set import _paper_form, check_fixture, compute_seating_set
 from test_fast_paths import _random_h, KINDS
 
@@ -60,7 +62,7 @@ def _plain(monkeypatch):
     monkeypatch.setattr(seating_set, 'singular_value_bounds', lambda rows: (0.0, math.inf))
     monkeypatch.setattr(polyhedra, '_surely_pointed', lambda abs_dets, k, d: False)
     monkeypatch.setattr(polyhedra, '_spans_facet', lambda span, d: False)
-    monkeypatch.setattr(polyhedra, '_SMALL_DEDUPE', 1)
+    monkeypatch.setattr(row_ops, 'SMALL_DEDUPE', 1)
 
 
 def _outcome(f, *args, **kwargs):
@@ -147,7 +149,7 @@ def test_singular_value_bounds_bound_the_singular_values():
     for trial in range(2000):
         d = 2 + trial % 2
         m = _matrix(rng, d, 10.0 ** rng.uniform(-11.0, -7.0))
-        low, high = polyhedra.singular_value_bounds(m.tolist())
+        low, high = singular_value_bounds(m.tolist())
         sv = np.linalg.svd(m, compute_uv=False)
         # bounds up to the rounding of the determinant (about 1e-16 F^d)
         assert low <= sv[-1] + 1e-14 * high and high >= sv[0] * (1 - 1e-12)
@@ -166,8 +168,8 @@ def test_few_rows_deduplicate_as_the_broadcast():
         near = base[src] + 1e-9 * np.maximum(1.0, np.abs(base[src]).max(axis=1))[:, None] \
             * rng.choice([-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5], size=(n, c))
         rows = np.where(rng.random(n)[:, None] < 0.5, near, base)
-        want = rows[_first_rows_broadcast(rows, 1e-9)]
-        got = _dedupe_rows(rows)
+        want = rows[first_rows_broadcast(rows, 1e-9)]
+        got = dedupe_rows(rows)
         assert got.shape == want.shape and got.tobytes() == want.tobytes()
 
 
@@ -264,7 +266,7 @@ def _ref_normalised(a_mat, b_vec):
     if np.any(b_vec[zero] > 1e-9):
         return None
     rows = np.hstack([a_mat[~zero], b_vec[~zero, None]]) / norms[~zero, None]
-    return rows[_first_rows_broadcast(rows, 1e-9)] if len(rows) > 1 else rows
+    return rows[first_rows_broadcast(rows, 1e-9)] if len(rows) > 1 else rows
 
 
 def test_set_rows_normalise_as_the_plain_formulas():
@@ -284,7 +286,7 @@ def test_set_rows_normalise_as_the_plain_formulas():
             if trial % 50 == 0:
                 a[0, 0] = [np.nan, np.inf][trial % 100 // 50]
         want = _ref_normalised(a, b)
-        got = polyhedra._normalised_rows(a, b)
+        got = normalised_rows(a, b)
         if want is None:
             assert got is None
             continue
