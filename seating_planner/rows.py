@@ -30,6 +30,7 @@ def row_norms(rows: np.ndarray) -> np.ndarray:
 
 
 def unit_rows(rows: np.ndarray) -> np.ndarray:
+    """Return the ``(k, d)`` rows divided by their norms (:func:`row_norms`)."""
     return rows / row_norms(rows)[:, None]
 
 
