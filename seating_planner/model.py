@@ -245,7 +245,7 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
     if dof != 3:
-        return normals.T.copy(), _tangents(normals).T.copy()
+        return normals.T.copy(), rot90(normals).T.copy()
     # Column-major, as stacked rows of transposes: BLAS products such as W_n^T nu
     # depend on the layout in their last bits.  The rows are filled in place.
     nc = len(normals)
@@ -257,14 +257,6 @@ def contact_jacobians(points: np.ndarray, normals: np.ndarray, dof: int
     _moment_row(points, w_n)
     _moment_row(points, w_t)
     return w_n, w_t
-
-
-def _tangents(normals: np.ndarray) -> np.ndarray:
-    """Return ``rot90(normals)`` of ``(n_c, 2)`` float normals, without ``numpy.stack``."""
-    tangents = np.empty(normals.shape)
-    tangents[:, 0] = -normals[:, 1]
-    tangents[:, 1] = normals[:, 0]
-    return tangents
 
 
 def _moment_row(points: np.ndarray, w_mat: np.ndarray) -> None:
