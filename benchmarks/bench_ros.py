@@ -422,6 +422,8 @@ def main(argv=None) -> int:
                   f'backlog [poses behind the newest] mean {backlog[part].mean():.2f}, '
                   f'max {backlog[part].max()}')
         print(f'  last plan on pose {received[-1][0]} of {stream["published"] - 1}')
+        behind = [r[0] for r in received if r[2] > 0]
+        print(f'  plans behind the newest pose: {len(behind)}, on poses {behind[:20]}')
     if len(stalls) == 4:
         print(f'  meanwhile a process sleeping 1 ms at a time woke up late {stalls[2]} times by '
               f'more than 10 ms, {stalls[1]} of them by more than 20 ms (longest '
