@@ -16,7 +16,7 @@ import numpy as np
 from seating_planner.errors import GeometryError, InvalidInputError, ScenarioError
 from seating_planner.model import Contact, Fixel, Part, Problem, problem_from_fixels
 # Limits and checks live in seating_planner.validation; re-exported here for the
-# importers of seating_planner.scenario (planner, ros_node, tests).
+# importers of seating_planner.scenario (planner, ros_params, tests).
 from seating_planner.validation import (  # noqa: F401
     as_count, as_friction, as_scalar, check_fixels, check_limits, check_magnitude, check_part,
     check_range, INERTIA_RANGE, MASS_RANGE, MAX_FRICTION, MAX_MAGNITUDE, TIME_STEP_RANGE)

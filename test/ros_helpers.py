@@ -30,7 +30,7 @@ from seating_planner.errors import SeatingPlannerError
 from seating_planner.geometry import Boundary
 from seating_planner.model import Fixel, Part, problem_from_fixels
 from seating_planner.planner import Planner
-from seating_planner.ros_node import read_params_file
+from seating_planner.ros_params import read_params_file
 from seating_planner.scenario import PusherConfig, PushRegionConfig, Scenario
 from seating_planner_interfaces.msg import FixelArray
 import yaml

@@ -1,4 +1,4 @@
-"""The library never imports ROS: only seating_planner.ros_node (and msg_adapters) may."""
+"""The library never imports ROS: only seating_planner.ros_node, ros_params, msg_adapters may."""
 
 import json
 from pathlib import Path
@@ -14,7 +14,7 @@ import importlib, json, pkgutil, sys
 import seating_planner
 names = sorted(m.name for m in pkgutil.iter_modules(seating_planner.__path__))
 for name in names:
-    if name != 'ros_node':
+    if name not in ('ros_node', 'ros_params'):
         importlib.import_module('seating_planner.' + name)
 ros = sorted(m for m in sys.modules
              if m.split('.')[0] in ('rclpy', 'rcl_interfaces', 'rosidl_parser', 'msg_adapters')
@@ -28,16 +28,28 @@ def test_library_modules_import_no_ros():
     out = subprocess.run([sys.executable, '-c', PROBE], cwd=ROOT, check=True,
                          capture_output=True, text=True, timeout=120)
     report = json.loads(out.stdout.strip().splitlines()[-1])
-    assert {'model', 'planner', 'scenario', 'cli', 'ros_node'} <= set(report['modules'])
+    assert {'model', 'planner', 'scenario', 'cli', 'ros_node', 'ros_params'} <= \
+        set(report['modules'])
     assert report['ros'] == []
 
 
 @pytest.mark.ros
 def test_the_probe_sees_ros_when_ros_node_is_imported():
     """Check the check: importing ros_node does pull rclpy and the messages in."""
-    probe = PROBE.replace("if name != 'ros_node':", 'if True:')
+    probe = PROBE.replace("if name not in ('ros_node', 'ros_params'):", 'if True:')
     out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, check=True,
                          capture_output=True, text=True, timeout=120)
     ros = json.loads(out.stdout.strip().splitlines()[-1])['ros']
     assert 'rclpy' in ros and 'msg_adapters' in ros
     assert 'seating_planner_interfaces' in ros and 'geometry_msgs' in ros
+
+
+@pytest.mark.ros
+def test_the_parameters_module_imports_messages_but_not_rclpy():
+    """ros_params needs the parameter messages only: a client builds a NodeConfig without rclpy."""
+    probe = PROBE.replace("if name not in ('ros_node', 'ros_params'):", "if name == 'ros_params':")
+    out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, check=True,
+                         capture_output=True, text=True, timeout=120)
+    ros = json.loads(out.stdout.strip().splitlines()[-1])['ros']
+    assert 'rcl_interfaces' in ros
+    assert not [m for m in ros if m.split('.')[0] in ('rclpy', 'msg_adapters')], ros

@@ -27,8 +27,8 @@ from rclpy.executors import SingleThreadedExecutor
 import ros_helpers as rh
 from seating_planner.errors import InvalidInputError
 from seating_planner.planner import Planner
-from seating_planner.ros_node import (
-    DEFAULTS, goal_config, NodeConfig, SeatingPlannerNode, spin)
+from seating_planner.ros_node import SeatingPlannerNode, spin
+from seating_planner.ros_params import DEFAULTS, goal_config, NodeConfig
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
 from seating_planner_interfaces.action import PlanVerifiedPushes
