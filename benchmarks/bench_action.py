@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     parser.add_argument('--calls', type=int, default=300, help='calls per series')
     parser.add_argument('--warmup', type=int, default=30)
     args = parser.parse_args(argv)
-    domain = rh.isolate_domain(offset=67)
+    domain = rh.isolate_domain()
     node_proc = rh.start_node(rh.PARAMS_FILE, domain, '--log-level', 'warn')
     feedback = []
     try:

@@ -215,7 +215,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.role == 'client':
         return run_client(args)
-    domain = rh.isolate_domain(offset=83)
+    domain = rh.isolate_domain()
     env = rh.domain_env(domain)
     node_proc = rh.start_node(rh.PARAMS_FILE, domain, '--log-level', 'warn')
     clients = [subprocess.Popen(

@@ -64,7 +64,7 @@ def main(argv=None) -> int:
                         help='resident-memory readings after the first 1,000 calls')
     args = parser.parse_args(argv)
     assert args.calls > WARMUP, f'--calls must exceed {WARMUP}'
-    domain = rh.isolate_domain(offset=89)
+    domain = rh.isolate_domain()
     node_proc = rh.start_node(rh.PARAMS_FILE, domain, '-p', f'max_input_age:={rh.LARGE_AGE}',
                               '--log-level', 'warn')
     every = max((args.calls - WARMUP) // args.checkpoints, 1)

@@ -347,7 +347,7 @@ def main(argv=None) -> int:
     if args.serve_trigger:
         return serve_trigger(params_file, args.scenario)
 
-    domain = rh.isolate_domain(offset=61)
+    domain = rh.isolate_domain()
     env = rh.domain_env(domain)
     node_proc = rh.start_node(params_file, domain, '--log-level', 'warn')
     trigger_proc = subprocess.Popen(

@@ -1,14 +1,14 @@
 """
 Helpers shared by the ROS tests and the ROS benchmark: isolation, waiting, Example 2 inputs.
 
-Isolation: :func:`isolate_domain` gives the process its own ``ROS_DOMAIN_ID``
-(from the process id) and restricts discovery to this machine; each test runs
+Isolation: :func:`isolate_domain` gives each test module its own ``ROS_DOMAIN_ID``
+(reserved by ``domain_coordinator``) and restricts discovery to this machine; each test runs
 in a private :class:`rclpy.context.Context` (:func:`ros_context`).  Waiting is
 a bounded ``spin_once`` loop on a condition (:func:`spin_until`); the deadline
 only guards against a hang, no test sleeps and then asserts.
 """
 
-from contextlib import contextmanager
+from contextlib import contextmanager, ExitStack
 import functools
 import math
 import os
@@ -17,6 +17,7 @@ import signal
 import subprocess
 import time
 
+import domain_coordinator
 from geometry_msgs.msg import PoseStamped
 import installed
 import msg_adapters as ma
@@ -43,6 +44,9 @@ NODE_SCRIPT = installed.script('seating_planner_node')
 #: Overall failure guard of every wait [s] (never reached when things work).
 DEADLINE = 30.0
 
+#: The domains reserved by :func:`isolate_domain`, held until the process ends.
+_RESERVED_DOMAINS = ExitStack()
+
 #: A max_input_age large enough that no test pose ages by accident [s].
 LARGE_AGE = 1e6
 
@@ -51,16 +55,21 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def isolate_domain(offset: int = 0) -> int:
+def isolate_domain() -> int:
     """
-    Give this process its own ROS domain (100 + (pid + offset) % 100) on localhost only.
+    Reserve a ROS domain for the caller, on localhost only, and return it.
 
-    Sets ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in
-    ``os.environ`` (so subprocesses inherit them); call before ``rclpy.init``.
-    Test modules pass the returned id on explicitly (:func:`ros_context`,
-    :func:`domain_env`), since modules collected later set the variable again.
+    The domain comes from ``domain_coordinator`` (ROS 2's own test-isolation
+    tool, as in ament_cmake_ros's isolated tests): an id in 1..100, the range
+    ROS 2 documents as safe on Linux, held by a bound port so that no other
+    process on the machine, and no other caller in this one, gets it while this
+    process lives.  Sets ``ROS_DOMAIN_ID`` and
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in ``os.environ`` (so
+    subprocesses inherit them); call before ``rclpy.init``.  Test modules pass
+    the returned id on explicitly (:func:`ros_context`, :func:`domain_env`),
+    since modules collected later set the variable again.
     """
-    domain = 100 + (os.getpid() + offset) % 100
+    domain = _RESERVED_DOMAINS.enter_context(domain_coordinator.domain_id())
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.pop('ROS_STATIC_PEERS', None)

@@ -39,7 +39,7 @@ import yaml
 
 pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
 
-DOMAIN = rh.isolate_domain(offset=71)
+DOMAIN = rh.isolate_domain()
 
 #: The demo input (Example 2 at its demo pose) and the library's answer to it.
 POSE = rh.example2_pose()

@@ -72,7 +72,7 @@ import yaml
 
 pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
 
-DOMAIN = rh.isolate_domain(offset=53)
+DOMAIN = rh.isolate_domain()
 
 #: Generated examples per test (the live-node requests together are well over 2,000).
 REQUEST_EXAMPLES = 2000

@@ -35,7 +35,7 @@ from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.srv import PlanSeating
 
-DOMAIN = rh.isolate_domain(offset=53)
+DOMAIN = rh.isolate_domain()
 ACTION = '/seating_planner/plan_verified'
 SCENARIO = load_scenario(rh.ROOT / 'config' / 'scenarios' / 'rectangle_fixels.yaml')
 

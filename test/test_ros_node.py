@@ -38,7 +38,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
 
-DOMAIN = rh.isolate_domain(offset=0)
+DOMAIN = rh.isolate_domain()
 SERVICE = '/seating_planner/plan'
 
 

@@ -9,6 +9,8 @@ code must be 0.  The subprocess is always killed in ``finally``.
 """
 
 import signal
+import subprocess
+import sys
 import time
 
 from geometry_msgs.msg import PoseStamped
@@ -23,7 +25,7 @@ import yaml
 
 pytestmark = pytest.mark.ros  # needs rclpy and the interfaces (conftest.py)
 
-DOMAIN = rh.isolate_domain(offset=37)
+DOMAIN = rh.isolate_domain()
 
 
 def start_node(tmp_path, params_file=rh.PARAMS_FILE, *extra):
@@ -110,3 +112,28 @@ def test_invalid_params_file_exits_with_code_2(tmp_path):
         assert 'clockwise' in (tmp_path / 'node.err').read_text(errors='replace')
     finally:
         rh.kill(process)
+
+
+HOLDS_A_DOMAIN = """
+import domain_coordinator, sys
+with domain_coordinator.domain_id() as domain:
+    print(domain, flush=True)
+    sys.stdin.read()  # hold it until the parent closes stdin
+"""
+
+
+def test_every_module_and_process_gets_a_domain_of_its_own(monkeypatch):
+    """isolate_domain: ids in ROS 2's safe 1..100, none shared in this process or with another."""
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))  # restored afterwards
+    first, second = rh.isolate_domain(), rh.isolate_domain()
+    assert len({DOMAIN, first, second}) == 3
+    assert all(1 <= d <= 100 for d in (DOMAIN, first, second))
+    other = subprocess.Popen([sys.executable, '-c', HOLDS_A_DOMAIN], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        theirs = int(other.stdout.readline())
+        assert theirs not in (DOMAIN, first, second)
+        assert rh.isolate_domain() != theirs  # and this process cannot take theirs
+    finally:
+        other.stdin.close()
+        other.wait(timeout=30)
