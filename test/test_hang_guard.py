@@ -2,8 +2,10 @@
 The hang guard of the suite: pytest-timeout, configured in setup.cfg, ends a hung run.
 
 A test that never returns must not hold ``make test`` or ``colcon test`` until
-CI's time limit: after ``timeout`` seconds the plugin prints the stack of every
-thread and ends the run with a non-zero exit code.  The check runs a test that
+CI's time limit: after ``faulthandler_timeout`` seconds pytest's faulthandler
+dumps every thread's stack (from C, without the GIL), and after ``timeout``
+seconds pytest-timeout dumps them again and ends the run with a non-zero exit
+code.  The check runs a test that
 blocks forever in a lock (a C-level wait, as the main thread was in the one
 hang seen in CI) under this repository's own pytest configuration, with only
 the timeout shortened.
@@ -36,11 +38,13 @@ def test_a_hung_test_ends_the_run_with_every_threads_stack(tmp_path):
     (tmp_path / 'test_hangs.py').write_text(HANGING_TEST)
     run = subprocess.run(
         [sys.executable, '-m', 'pytest', '-c', str(ROOT / 'setup.cfg'), '--rootdir',
-         str(tmp_path), '-o', 'timeout=1', str(tmp_path / 'test_hangs.py')],
+         str(tmp_path), '-o', 'faulthandler_timeout=1', '-o', 'timeout=3',
+         str(tmp_path / 'test_hangs.py')],
         cwd=tmp_path, capture_output=True, text=True, timeout=120)
     out = run.stdout + run.stderr
     assert run.returncode != 0, out
-    assert 'Timeout' in out, out
+    assert 'Timeout (0:00:01)!' in out, out  # faulthandler's dump
+    assert '+ Timeout +' in out, out  # pytest-timeout's
     assert 'test_waits_forever' in out and 'second_waiter' in out, out  # both threads' stacks
     assert 'test_after_the_hang PASSED' not in out and ' 2 passed' not in out, out
 
