@@ -10,7 +10,8 @@ perimeter it compares, in the same run:
   number of piece-cone tests;
 * the baseline, point sampling at the same arc-length spacing
   (:func:`sample_push_region`): wall time and number of point tests;
-* the whole plan: seating set (with the stable sets) + region + ranking.
+* the whole plan: seating set (with the stable sets) + region + ranking, at both
+  pusher frictions.
 
 Targets: at least 5x fewer tests than sampling and less time than the vectorised point
 tests alone (issue 12), at both pusher frictions; whole plan under 20 ms.  Run
@@ -115,19 +116,21 @@ def run(label: str, problem) -> bool:
               f'{"met" if speed < 1 else "NOT met"})')
         ok &= ratio >= 5.0 and speed < 1.0
 
-    def plan():
+    def plan(mu=0.0):
         result = compute_seating_set(problem)
-        region = compute_push_region(boundary, pose, result.seating_set, 0.0, resolution)
-        return rank_push_points(boundary, pose, result.seating_set, region, 0.0, 10)
+        region = compute_push_region(boundary, pose, result.seating_set, mu, resolution)
+        return rank_push_points(boundary, pose, result.seating_set, region, mu, 10)
 
-    t_plan = median_time(plan)
     t_set = median_time(lambda: compute_seating_set(problem))
-    region = compute_push_region(boundary, pose, seating.seating_set, 0.0, resolution)
-    t_rank = median_time(lambda: rank_push_points(boundary, pose, seating.seating_set, region,
-                                                  0.0, 10))
-    print(f'# whole plan (seating set + region + ranking, pusher mu 0): {t_plan * 1e3:.3f} ms '
-          f'(target < 20 ms); seating set {t_set * 1e3:.3f} ms, ranking {t_rank * 1e3:.3f} ms')
-    ok &= t_plan < 0.020
+    for mu in (0.0, 0.1):
+        t_plan = median_time(lambda: plan(mu))
+        region = compute_push_region(boundary, pose, seating.seating_set, mu, resolution)
+        t_rank = median_time(lambda: rank_push_points(boundary, pose, seating.seating_set,
+                                                      region, mu, 10))
+        print(f'# whole plan (seating set + region + ranking, pusher mu {mu:g}): '
+              f'{t_plan * 1e3:.3f} ms (target < 20 ms); seating set {t_set * 1e3:.3f} ms, '
+              f'ranking {t_rank * 1e3:.3f} ms')
+        ok &= t_plan < 0.020
     if '--profile' in sys.argv[1:]:
         profiler = cProfile.Profile()
         profiler.enable()
