@@ -129,6 +129,10 @@ MAX_REMEMBERED_ERRORS = 100
 #: group), and a preempting goal waiting for the one it replaces to stop.
 EXECUTOR_THREADS = 4
 
+#: Longest wait of :meth:`SeatingPlannerNode.destroy_node` for a running goal to stop [s]
+#: (it stops after its current batch of rollouts).
+GOAL_STOP_TIMEOUT = 30.0
+
 
 class SeatingPlannerNode(Node):
     """
@@ -195,6 +199,11 @@ class SeatingPlannerNode(Node):
         # for 1000 poses, p99 97 ms, against 1000 and 12 ms single-threaded: doc/benchmarks.md).
         # The helper ignores the global ROS arguments (a node-name remap is this node's).
         self._action_stop = threading.Event()
+        #: Set by destroy_node: a running goal stops after its batch, new goals are rejected.
+        self._stopping = threading.Event()
+        #: The number of execute callbacks running (destroy_node waits for none).
+        self._goals_running = 0
+        self._goals_done = threading.Condition()
         self._action_node = Node(f'{self.get_name()}_verify', namespace=self.get_namespace(),
                                  context=self.context, use_global_arguments=False,
                                  start_parameter_services=False)
@@ -212,7 +221,22 @@ class SeatingPlannerNode(Node):
         self._action_thread.start()
 
     def destroy_node(self) -> None:
-        """Stop a running goal and the action's executor; destroy the action, then the node."""
+        """
+        Stop a running goal and wait for it, stop the action's executor; destroy both nodes.
+
+        The goal stops after its current batch of rollouts and ends ABORTED.  The
+        wait comes before the executor's shutdown: a goal still running then would
+        finish on a destroyed executor (rclpy reports "exception was never
+        retrieved").  It is bounded by :data:`GOAL_STOP_TIMEOUT`.
+        """
+        self._stopping.set()
+        with self._goals_done:
+            stopped = self._goals_done.wait_for(lambda: not self._goals_running,
+                                                timeout=GOAL_STOP_TIMEOUT)
+        if not stopped:
+            self.get_logger().warning(
+                f'a plan_verified goal did not stop within {GOAL_STOP_TIMEOUT:g} s; '
+                'destroying the node anyway')
         self._action_stop.set()
         self._action_thread.join()
         self._action_executor.shutdown()
@@ -373,8 +397,8 @@ class SeatingPlannerNode(Node):
     # ---------------------------------------------------------------------- action
 
     def _on_goal(self, goal) -> GoalResponse:
-        """Accept every goal (its values are checked when it runs; errors go in the result)."""
-        return GoalResponse.ACCEPT
+        """Accept every goal but while shutting down (values are checked when it runs)."""
+        return GoalResponse.REJECT if self._stopping.is_set() else GoalResponse.ACCEPT
 
     def _on_goal_accepted(self, goal_handle) -> None:
         """Preempt the goal in progress, if any, and start the new one."""
@@ -393,6 +417,16 @@ class SeatingPlannerNode(Node):
 
     def _execute_goal(self, goal_handle) -> PlanVerifiedPushes.Result:
         """Run one verified plan (one at a time); end the goal; never raise."""
+        with self._goals_done:
+            self._goals_running += 1
+        try:
+            return self._execute_counted(goal_handle)
+        finally:
+            with self._goals_done:
+                self._goals_running -= 1
+                self._goals_done.notify_all()
+
+    def _execute_counted(self, goal_handle) -> PlanVerifiedPushes.Result:
         key = bytes(goal_handle.goal_id.uuid)
         result = PlanVerifiedPushes.Result()
         ending = 'abort'
@@ -423,7 +457,7 @@ class SeatingPlannerNode(Node):
 
         def should_stop() -> bool:
             return (goal_handle.is_cancel_requested or key in self._preempted
-                    or self._action_stop.is_set() or not self.context.ok())
+                    or self._stopping.is_set() or not self.context.ok())
 
         def progress(report) -> None:
             self._publish_progress(goal_handle, report, start)
@@ -463,6 +497,10 @@ class SeatingPlannerNode(Node):
             result.cancelled = True
             plan.message += '; canceled by the client'
             return 'cancel'
+        if stopped and self._stopping.is_set():
+            result.cancelled = True
+            plan.message += '; stopped: the node is shutting down'
+            return 'abort'
         if plan.status in (ma.STATUS_OK, ma.STATUS_NO_PUSH_REGION, ma.STATUS_NO_ROBUST_PUSH):
             return 'succeed'
         return 'abort'

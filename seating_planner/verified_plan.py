@@ -43,7 +43,8 @@ class VerifiedPushes:
     cancelled, budget_reached : bool
         How the verification ended.
     candidates : int
-        Candidates generated; ``screened``: how many were rolled out.
+        Candidates generated; ``screened``: how many got at least one rollout (fewer than
+        were scheduled when the verification was stopped or ran out of time).
     rollouts : int
         Rollouts run.
 
@@ -193,7 +194,7 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     return VerifiedPushes(points=tuple(ranked), cancelled=run.cancelled,
                           budget_reached=run.budget_reached,
                           candidates=len(cands) + len(made) - len(order),
-                          screened=len(run.stats), rollouts=run.rollouts_done)
+                          screened=sum(1 for s in run.stats if s.n), rollouts=run.rollouts_done)
 
 
 def push_spec(scenario, point: PushPoint) -> PushSpec:

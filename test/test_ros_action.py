@@ -414,10 +414,62 @@ def test_goal_errors_name_the_goal_field():
     assert info.value.field == 'pose_uncertainty[1]'
 
 
+def test_destroy_node_stops_the_running_goal_before_its_executor():
+    """
+    destroy_node ends a running goal (after its batch) before it stops the action's executor.
+
+    As ``main`` after a signal, but with the context alive: the node's executor
+    is stopped first, then ``destroy_node`` runs while a goal is held in its
+    progress report.  It must wait for the goal (the executor still up, so a new
+    goal is refused rather than lost), and the goal ends ABORTED as stopped by
+    the shutdown.  Before, the executor was shut down under the running goal,
+    which then failed on it ("exception was never retrieved").
+    """
+    with ExitStack() as stack:
+        ctx = stack.enter_context(rh.ros_context(DOMAIN))
+        node = SeatingPlannerNode(context=ctx, start_parameter_services=False,
+                                  parameter_overrides=rh.node_overrides())
+        ended = []
+        execute = node._execute_counted
+        node._execute_counted = lambda goal_handle: ended.append(execute(goal_handle)) or \
+            ended[-1]
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        stop_spinning = threading.Event()
+        thread = threading.Thread(target=spin, args=(executor, ctx, stop_spinning.is_set),
+                                  daemon=True)
+        thread.start()
+        client = rclpy.create_node('destroy_test_client', context=ctx,
+                                   start_parameter_services=False)
+        harness = Harness(stack.enter_context(rh.executor_with(ctx, client)), node, client)
+        gate = Gate(node)
+        harness.send(make_goal(**HUGE))
+        harness.spin_until(gate.reached.is_set, 'the goal to run')
+        stop_spinning.set()
+        thread.join(rh.DEADLINE)
+        executor.shutdown()
+        destroyer = threading.Thread(target=node.destroy_node, daemon=True)
+        destroyer.start()
+        try:
+            harness.spin_until(node._stopping.is_set, 'destroy_node to begin')
+            # The goal is held by the gate: destroy_node waits, the action still serves.
+            assert destroyer.is_alive() and not node._action_stop.is_set()
+            refused = harness.action.send_goal_async(make_goal(**SMALL))
+            harness.spin_until(refused.done, 'the answer to a goal sent during shutdown')
+            assert not refused.result().accepted
+        finally:
+            gate.release()
+        harness.spin_until(lambda: not destroyer.is_alive(), 'destroy_node to return')
+        (result,) = ended
+        assert result.partial and result.cancelled
+        assert result.plan.message.endswith('; stopped: the node is shutting down')
+
+
 # -------------------------------------------------------------------------- process
 
-def test_sigterm_during_a_goal_exits_0(tmp_path):
-    """The node process stops cleanly (code 0) on SIGTERM while it verifies a goal."""
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_during_a_goal_exits_0(tmp_path, sig):
+    """The node process stops cleanly (code 0, nothing on stderr) on a signal during a goal."""
     process = rh.start_node(rh.PARAMS_FILE, DOMAIN, log_dir=tmp_path)
     try:
         with rh.ros_context(DOMAIN) as ctx:
@@ -433,9 +485,10 @@ def test_sigterm_during_a_goal_exits_0(tmp_path):
                 assert future.result().accepted
                 rh.spin_until(executor, lambda: feedback, what='feedback')
                 assert process.poll() is None
-                process.send_signal(signal.SIGTERM)
+                process.send_signal(sig)
                 assert process.wait(timeout=rh.DEADLINE) == 0
         stderr = (tmp_path / 'node.err').read_text(errors='replace')
-        assert 'Traceback' not in stderr, stderr
+        assert 'Traceback' not in stderr and 'never retrieved' not in stderr, stderr
+        assert 'WARN' not in stderr and 'ERROR' not in stderr, stderr
     finally:
         rh.kill(process)

@@ -2,6 +2,7 @@
 
 from dataclasses import replace
 import math
+import re
 import subprocess
 import sys
 
@@ -261,6 +262,19 @@ def test_progress_reports_and_should_stop_cancels():
     assert first.candidates_total > 0
     done = sum(p.rollouts for p in result.push_points)
     assert done < first.rollouts_total
+
+
+def test_a_verification_stopped_before_any_rollout_says_none_was_verified():
+    """The summary counts candidates that got a rollout, not those scheduled."""
+    scenario = load_scenario(VERIFIED / 'rectangle_fixels.yaml')
+    result = Planner().plan(scenario, should_stop=lambda: True)
+    assert result.verified and result.verification_cancelled
+    found = re.search(r'verified (\d+) of (\d+) candidate pushes with (\d+) MuJoCo rollouts',
+                      result.message)
+    assert found, result.message
+    screened, candidates, rollouts = map(int, found.groups())
+    assert candidates > 0 and rollouts == 0 and screened == 0, result.message
+    assert all(p.rollouts == 0 for p in result.push_points)
 
 
 def test_time_budget_stops_verification():
