@@ -124,9 +124,9 @@ SHUTDOWN_POLL = 0.25
 #: How many distinct unexpected errors are remembered (to log each traceback once).
 MAX_REMEMBERED_ERRORS = 100
 
-#: Threads of the node's MultiThreadedExecutor: a verified goal's execution, the topics and
-#: ``~/plan`` (default callback group), the action's goal and cancel requests (its own
-#: group), and a preempting goal waiting for the one it replaces to stop.
+#: Threads of the action's MultiThreadedExecutor (the topics and ``~/plan`` are on the
+#: caller's): a verified goal's execution, the action's goal, cancel and result requests
+#: (its own group), a preempting goal waiting for the one it replaces to stop, and a spare.
 EXECUTOR_THREADS = 4
 
 #: Longest wait of :meth:`SeatingPlannerNode.destroy_node` for a running goal to stop [s]
