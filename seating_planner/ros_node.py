@@ -129,8 +129,8 @@ MAX_REMEMBERED_ERRORS = 100
 #: (its own group), a preempting goal waiting for the one it replaces to stop, and a spare.
 EXECUTOR_THREADS = 4
 
-#: Longest wait of :meth:`SeatingPlannerNode.destroy_node` for a running goal to stop [s]
-#: (it stops after its current batch of rollouts).
+#: Longest wait of :meth:`SeatingPlannerNode.destroy_node` for the goals to end [s] (a goal
+#: stops after its current batch of rollouts; a second SIGINT also ends the wait).
 GOAL_STOP_TIMEOUT = 30.0
 
 
@@ -201,9 +201,12 @@ class SeatingPlannerNode(Node):
         self._action_stop = threading.Event()
         #: Set by destroy_node: a running goal stops after its batch, new goals are rejected.
         self._stopping = threading.Event()
-        #: The number of execute callbacks running (destroy_node waits for none).
+        #: Goals accepted and not ended, and of those the ones whose execute callback runs
+        #: (destroy_node waits for them; both under ``_goals_done``).
+        self._goals_open = 0
         self._goals_running = 0
         self._goals_done = threading.Condition()
+        self._destroyed = False
         self._action_node = Node(f'{self.get_name()}_verify', namespace=self.get_namespace(),
                                  context=self.context, use_global_arguments=False,
                                  start_parameter_services=False)
@@ -222,23 +225,40 @@ class SeatingPlannerNode(Node):
 
     def destroy_node(self) -> None:
         """
-        Stop a running goal and wait for it, stop the action's executor; destroy both nodes.
+        End the goals, then stop the action's executor and destroy both nodes (once).
 
-        The goal stops after its current batch of rollouts and ends ABORTED.  The
-        wait comes before the executor's shutdown: a goal still running then would
-        finish on a destroyed executor (rclpy reports "exception was never
-        retrieved").  It is bounded by :data:`GOAL_STOP_TIMEOUT`.
+        New goals are refused; a running goal stops after its current batch of
+        rollouts and ends ABORTED.  The wait comes before the executor's
+        shutdown: a goal still running then would finish on a destroyed executor
+        (rclpy reports "exception was never retrieved").  It ends after
+        :data:`GOAL_STOP_TIMEOUT`, on a second SIGINT, or when the action's
+        executor has stopped (the context is gone) with no goal running; a goal
+        left open then keeps its server, which the process exit removes.
         """
-        self._stopping.set()
-        with self._goals_done:
-            stopped = self._goals_done.wait_for(lambda: not self._goals_running,
-                                                timeout=GOAL_STOP_TIMEOUT)
-        if not stopped:
-            self.get_logger().warning(
-                f'a plan_verified goal did not stop within {GOAL_STOP_TIMEOUT:g} s; '
-                'destroying the node anyway')
+        if self._destroyed:
+            return
+        self._destroyed = True
+        deadline = time.monotonic() + GOAL_STOP_TIMEOUT
+        try:
+            with self._goals_done:
+                self._stopping.set()
+                while self._goals_open and (self._goals_running
+                                            or self._action_thread.is_alive()):
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    self._goals_done.wait(min(left, SHUTDOWN_POLL))
+        except KeyboardInterrupt:  # a second Ctrl-C: stop waiting
+            pass
         self._action_stop.set()
         self._action_thread.join()
+        with self._goals_done:
+            open_goals = self._goals_open
+        if open_goals:
+            self.get_logger().warning(
+                f'{open_goals} plan_verified goal(s) did not end within '
+                f'{GOAL_STOP_TIMEOUT:g} s: the action server is left to the process exit')
+            return
         self._action_executor.shutdown()
         self._action_server.destroy()
         self._action_node.destroy_node()
@@ -398,7 +418,11 @@ class SeatingPlannerNode(Node):
 
     def _on_goal(self, goal) -> GoalResponse:
         """Accept every goal but while shutting down (values are checked when it runs)."""
-        return GoalResponse.REJECT if self._stopping.is_set() else GoalResponse.ACCEPT
+        with self._goals_done:
+            if self._stopping.is_set():
+                return GoalResponse.REJECT
+            self._goals_open += 1
+        return GoalResponse.ACCEPT
 
     def _on_goal_accepted(self, goal_handle) -> None:
         """Preempt the goal in progress, if any, and start the new one."""
@@ -409,6 +433,7 @@ class SeatingPlannerNode(Node):
                     self._preempted.add(bytes(old.goal_id.uuid))
             goal_handle.execute()
         except Exception as exc:
+            self._goal_ended(running=False)
             self._unexpected('accepting a plan_verified goal', exc)
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
@@ -422,9 +447,14 @@ class SeatingPlannerNode(Node):
         try:
             return self._execute_counted(goal_handle)
         finally:
-            with self._goals_done:
+            self._goal_ended(running=True)
+
+    def _goal_ended(self, running: bool) -> None:
+        with self._goals_done:
+            self._goals_open -= 1
+            if running:
                 self._goals_running -= 1
-                self._goals_done.notify_all()
+            self._goals_done.notify_all()
 
     def _execute_counted(self, goal_handle) -> PlanVerifiedPushes.Result:
         key = bytes(goal_handle.goal_id.uuid)
@@ -497,7 +527,7 @@ class SeatingPlannerNode(Node):
             result.cancelled = True
             plan.message += '; canceled by the client'
             return 'cancel'
-        if stopped and self._stopping.is_set():
+        if stopped and (self._stopping.is_set() or not self.context.ok()):
             result.cancelled = True
             plan.message += '; stopped: the node is shutting down'
             return 'abort'

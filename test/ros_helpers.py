@@ -62,8 +62,10 @@ def isolate_domain() -> int:
     The domain comes from ``domain_coordinator`` (ROS 2's own test-isolation
     tool, as in ament_cmake_ros's isolated tests): an id in 1..100, the range
     ROS 2 documents as safe on Linux, held by a bound port so that no other
-    process on the machine, and no other caller in this one, gets it while this
-    process lives.  Sets ``ROS_DOMAIN_ID`` and
+    process on the machine that reserves its domain the same way (every test
+    module and benchmark here), and no other caller in this one, gets it while
+    this process lives.  A node started by hand with that ``ROS_DOMAIN_ID`` is
+    not kept out.  Sets ``ROS_DOMAIN_ID`` and
     ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in ``os.environ`` (so
     subprocesses inherit them); call before ``rclpy.init``.  Test modules pass
     the returned id on explicitly (:func:`ros_context`, :func:`domain_env`),

@@ -429,38 +429,53 @@ def test_destroy_node_stops_the_running_goal_before_its_executor():
         ctx = stack.enter_context(rh.ros_context(DOMAIN))
         node = SeatingPlannerNode(context=ctx, start_parameter_services=False,
                                   parameter_overrides=rh.node_overrides())
+        stack.callback(node.destroy_node)     # on failure (a second call does nothing)
         ended = []
         execute = node._execute_counted
-        node._execute_counted = lambda goal_handle: ended.append(execute(goal_handle)) or \
-            ended[-1]
+
+        def recording(goal_handle):
+            result = execute(goal_handle)
+            ended.append((result, goal_handle.status))
+            return result
+        node._execute_counted = recording
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
+        stack.callback(executor.shutdown)
         stop_spinning = threading.Event()
         thread = threading.Thread(target=spin, args=(executor, ctx, stop_spinning.is_set),
                                   daemon=True)
         thread.start()
+        stack.callback(thread.join, rh.DEADLINE)
+        stack.callback(stop_spinning.set)
         client = rclpy.create_node('destroy_test_client', context=ctx,
                                    start_parameter_services=False)
         harness = Harness(stack.enter_context(rh.executor_with(ctx, client)), node, client)
         gate = Gate(node)
+        stack.callback(gate.release)
         harness.send(make_goal(**HUGE))
         harness.spin_until(gate.reached.is_set, 'the goal to run')
         stop_spinning.set()
         thread.join(rh.DEADLINE)
-        executor.shutdown()
-        destroyer = threading.Thread(target=node.destroy_node, daemon=True)
+        errors = []
+
+        def destroy():
+            try:
+                node.destroy_node()
+            except BaseException as exc:  # reported below, not lost in the thread
+                errors.append(exc)
+        destroyer = threading.Thread(target=destroy, daemon=True)
         destroyer.start()
-        try:
-            harness.spin_until(node._stopping.is_set, 'destroy_node to begin')
-            # The goal is held by the gate: destroy_node waits, the action still serves.
-            assert destroyer.is_alive() and not node._action_stop.is_set()
-            refused = harness.action.send_goal_async(make_goal(**SMALL))
-            harness.spin_until(refused.done, 'the answer to a goal sent during shutdown')
-            assert not refused.result().accepted
-        finally:
-            gate.release()
+        harness.spin_until(node._stopping.is_set, 'destroy_node to begin')
+        # The goal is held by the gate: destroy_node waits, the action still serves.
+        assert destroyer.is_alive() and not node._action_stop.is_set()
+        refused = harness.action.send_goal_async(make_goal(**SMALL))
+        harness.spin_until(refused.done, 'the answer to a goal sent during shutdown')
+        assert not refused.result().accepted
+        gate.release()
         harness.spin_until(lambda: not destroyer.is_alive(), 'destroy_node to return')
-        (result,) = ended
+        assert not errors, errors
+        ((result, status),) = ended
+        assert status == GoalStatus.STATUS_ABORTED
         assert result.partial and result.cancelled
         assert result.plan.message.endswith('; stopped: the node is shutting down')
 
