@@ -13,6 +13,7 @@ import functools
 import math
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import time
@@ -46,6 +47,10 @@ DEADLINE = 30.0
 
 #: The domains reserved by :func:`isolate_domain`, held until the process ends.
 _RESERVED_DOMAINS = ExitStack()
+
+#: Command prefix that makes a child get SIGTERM when this process dies (util-linux
+#: ``setpriv``, part of every Debian and Ubuntu system; empty elsewhere).
+DIE_WITH_PARENT = ('setpriv', '--pdeathsig', 'TERM', '--') if shutil.which('setpriv') else ()
 
 #: A max_input_age large enough that no test pose ages by accident [s].
 LARGE_AGE = 1e6
@@ -129,8 +134,12 @@ def start_node(params_file: Path, domain: int, *extra: str, log_dir: Path = None
 
     ``extra`` are more ``--ros-args`` arguments.  With ``log_dir`` its output
     goes to ``<tag>.out`` and ``<tag>.err`` there; otherwise it is inherited.
+    The node gets SIGTERM when this process dies (:data:`DIE_WITH_PARENT`), so
+    that a run ended by the hang guard's ``os._exit`` leaves no node behind in
+    a domain that the next run may be given.
     """
-    command = [str(NODE_SCRIPT), '--ros-args', '--params-file', str(params_file), *extra]
+    command = [*DIE_WITH_PARENT, str(NODE_SCRIPT), '--ros-args', '--params-file',
+               str(params_file), *extra]
     if log_dir is None:
         return subprocess.Popen(command, cwd=ROOT, env=domain_env(domain))
     with open(log_dir / f'{tag}.out', 'wb') as out, open(log_dir / f'{tag}.err', 'wb') as err:

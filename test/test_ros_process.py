@@ -8,6 +8,8 @@ Example 2 against the library, and stops it with SIGTERM or SIGINT: the exit
 code must be 0.  The subprocess is always killed in ``finally``.
 """
 
+import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -137,3 +139,37 @@ def test_every_module_and_process_gets_a_domain_of_its_own(monkeypatch):
     finally:
         other.stdin.close()
         other.wait(timeout=30)
+
+
+ORPHANING_PARENT = """
+import os, sys
+sys.path.insert(0, sys.argv[1])
+import ros_helpers as rh
+node = rh.start_node(rh.PARAMS_FILE, int(sys.argv[2]), log_dir=rh.Path(sys.argv[3]))
+print(node.pid, flush=True)
+os._exit(1)  # as the hang guard ends a run: no finally, no kill
+"""
+
+
+def _gone(pid: int) -> bool:
+    """Return whether process ``pid`` has exited (a zombie awaiting its reaper counts)."""
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+    except FileNotFoundError:
+        return True
+    return '\nState:\tZ' in status
+
+
+@pytest.mark.skipif(not rh.DIE_WITH_PARENT, reason='no setpriv on this machine')
+def test_a_node_does_not_outlive_the_test_process_that_started_it(tmp_path):
+    parent = subprocess.run([sys.executable, '-c', ORPHANING_PARENT, str(rh.ROOT / 'test'),
+                             str(DOMAIN), str(tmp_path)], capture_output=True, text=True,
+                            timeout=60)
+    assert parent.returncode == 1, parent.stderr
+    pid = int(parent.stdout.split()[0])
+    end = time.monotonic() + rh.DEADLINE
+    while not _gone(pid):
+        if time.monotonic() > end:
+            os.kill(pid, signal.SIGKILL)
+            raise AssertionError(f'node {pid} outlived the process that started it')
+        time.sleep(0.05)
