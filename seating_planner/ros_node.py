@@ -256,8 +256,9 @@ class SeatingPlannerNode(Node):
             open_goals = self._goals_open
         if open_goals:
             self.get_logger().warning(
-                f'{open_goals} plan_verified goal(s) did not end within '
-                f'{GOAL_STOP_TIMEOUT:g} s: the action server is left to the process exit')
+                f'{open_goals} plan_verified goal(s) still open at shutdown (running after '
+                f'{GOAL_STOP_TIMEOUT:g} s, or accepted and never started): the action server '
+                'is left to the process exit')
             return
         self._action_executor.shutdown()
         self._action_server.destroy()
