@@ -5,10 +5,9 @@ A test that never returns must not hold ``make test`` or ``colcon test`` until
 CI's time limit: after ``faulthandler_timeout`` seconds pytest's faulthandler
 dumps every thread's stack (from C, without the GIL), and after ``timeout``
 seconds pytest-timeout dumps them again and ends the run with a non-zero exit
-code.  The check runs a test that
-blocks forever in a lock (a C-level wait, as the main thread was in the one
-hang seen in CI) under this repository's own pytest configuration, with only
-the timeout shortened.
+code.  The check runs a test that blocks forever in a lock (a C-level wait, as
+the main thread was in the one hang seen in CI) under this repository's own
+pytest configuration, with only the timeouts shortened.
 """
 
 from pathlib import Path
