@@ -71,7 +71,7 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
     ('part.boundary.max_segments', 1000, ParameterType.PARAMETER_INTEGER,
      'Largest accepted number of boundary segments (points of part.boundary.points): the '
      'checks of a boundary and the casting of the fixel rays grow with it.',
-     {'integer_range': [IntegerRange(from_value=3, to_value=100000, step=1)]}),
+     _integers(3, 100000)),
     ('time_step', 1.0, ParameterType.PARAMETER_DOUBLE,
      'Time step h of the seating model [s], > 0.', _range(*TIME_STEP_RANGE)),
     ('default_fixel_friction', 0.1, ParameterType.PARAMETER_DOUBLE,
@@ -85,7 +85,7 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      f'{MIN_RESOLUTION:g}.', _range(MIN_RESOLUTION, 1e6)),
     ('push_region.max_push_points', 10, ParameterType.PARAMETER_INTEGER,
      'How many ranked push points to report (a request with max_push_points 0 uses this).',
-     {'integer_range': [IntegerRange(from_value=1, to_value=10000, step=1)]}),
+     _integers(1, 10000)),
     ('push_region.require_stability', False, ParameterType.PARAMETER_BOOL,
      'Classify the boundary against the conservative stable seating set instead of the '
      'seating set (a push held after contact must not unseat the part).', {}),

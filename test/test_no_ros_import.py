@@ -24,10 +24,19 @@ print(json.dumps({'modules': names, 'ros': ros}))
 """
 
 
+#: The probe's line that leaves the ROS modules out; the tests replace it to choose.
+SKIP_ROS = "if name not in ('ros_node', 'ros_params'):"
+
+
+def probe(condition: str = SKIP_ROS) -> dict:
+    """Run :data:`PROBE` in a fresh interpreter, importing the modules ``condition`` selects."""
+    out = subprocess.run([sys.executable, '-c', PROBE.replace(SKIP_ROS, condition)], cwd=ROOT,
+                         check=True, capture_output=True, text=True, timeout=120)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def test_library_modules_import_no_ros():
-    out = subprocess.run([sys.executable, '-c', PROBE], cwd=ROOT, check=True,
-                         capture_output=True, text=True, timeout=120)
-    report = json.loads(out.stdout.strip().splitlines()[-1])
+    report = probe()
     assert {'model', 'planner', 'scenario', 'cli', 'ros_node', 'ros_params'} <= \
         set(report['modules'])
     assert report['ros'] == []
@@ -36,10 +45,7 @@ def test_library_modules_import_no_ros():
 @pytest.mark.ros
 def test_the_probe_sees_ros_when_ros_node_is_imported():
     """Check the check: importing ros_node does pull rclpy and the messages in."""
-    probe = PROBE.replace("if name not in ('ros_node', 'ros_params'):", 'if True:')
-    out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, check=True,
-                         capture_output=True, text=True, timeout=120)
-    ros = json.loads(out.stdout.strip().splitlines()[-1])['ros']
+    ros = probe('if True:')['ros']
     assert 'rclpy' in ros and 'msg_adapters' in ros
     assert 'seating_planner_interfaces' in ros and 'geometry_msgs' in ros
 
@@ -47,9 +53,6 @@ def test_the_probe_sees_ros_when_ros_node_is_imported():
 @pytest.mark.ros
 def test_the_parameters_module_imports_messages_but_not_rclpy():
     """ros_params needs the parameter messages only: a client builds a NodeConfig without rclpy."""
-    probe = PROBE.replace("if name not in ('ros_node', 'ros_params'):", "if name == 'ros_params':")
-    out = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, check=True,
-                         capture_output=True, text=True, timeout=120)
-    ros = json.loads(out.stdout.strip().splitlines()[-1])['ros']
+    ros = probe("if name == 'ros_params':")['ros']
     assert 'rcl_interfaces' in ros
     assert not [m for m in ros if m.split('.')[0] in ('rclpy', 'msg_adapters')], ros
