@@ -92,7 +92,7 @@ def seat_rates(plans) -> None:
         today = push_spec(scenario, plain.push_points[0])
         top = result.push_points[0]
         _, run = _verify(scenario, [today, push_spec(scenario, top)], 64, seed=99)
-        rates = [s.seated / s.n for s in run.stats[:2]]
+        rates = [t.stats.seated / t.stats.n for t in run.trials[:2]]
         print(f'{name:<18} {rates[0]:>10.2f} {rates[1]:>13.2f} {top.success_rate:>8.2f} '
               f'{top.source:>8}  at ({top.position[0]:.3f}, {top.position[1]:.3f}) along '
               f'({top.direction[0]:.3f}, {top.direction[1]:.3f}), '

@@ -206,6 +206,10 @@ def _build_parser() -> argparse.ArgumentParser:
                           'execution.mode (hold or strike) from the start pose; multistep: '
                           "the project's Stewart-Trinkle sub-step simulator over one step h")
     verify_p.add_argument('--animate', metavar='FILE.gif', help='write the motion as a GIF')
+    verify_p.add_argument('--replay', action='store_true',
+                          help='mujoco engine, verified push: simulate the push again, one '
+                          'rollout at a time, on each perturbed start its claimed rate was '
+                          'measured on, and compare (exit code 4 when they differ)')
     return parser
 
 
@@ -228,6 +232,9 @@ def verify(args: argparse.Namespace) -> int:
     fixels = scenario.fixels or fixels_from_problem(problem)
     if args.engine == 'mujoco':
         return _verify_mujoco(args, scenario, fixels, push)
+    if args.replay:
+        raise InvalidInputError('replays verification rollouts: needs --engine mujoco',
+                                field='--replay')
     motion = simulate_multistep(problem.part, fixels, push.impulse, problem.time_step,
                                 args.substeps, profile=args.profile)
     one_step = simulate_step(problem, push.impulse)
@@ -247,6 +254,7 @@ def verify(args: argparse.Namespace) -> int:
 
 def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     """``seating-planner verify --engine mujoco``: one push from the start pose, in MuJoCo."""
+    from seating_planner.errors import InvalidInputError
     from seating_planner.multistep import fixel_state
     from seating_planner.verification import describe_failure, simulate_push
     from seating_planner.verified_plan import push_spec
@@ -259,9 +267,8 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
             else f'strike {spec.magnitude:.4g} N s')
     print(f'{scenario.name}: push {args.push} ({push.source}) at {_fmt(push.position)} along '
           f'{_fmt(push.direction)}: {what}')
-    if push.rollouts:
-        print(f'  verified: seats in {push.success_rate:.0%} of {push.rollouts} perturbed '
-              f'rollouts (95 % lower bound {push.success_lower:.2f}); {push.outcome}')
+    for line in _claim_lines(scenario, push) if push.rollouts else []:
+        print(line)
     seated = outcome.kind == 'seated'
     words = describe_failure([outcome], tol).replace(' (1 of 1 rollouts)', '')
     state = 'seated and at rest' if seated else f'NOT seated: {words}'
@@ -278,7 +285,41 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
                        times=times, title=f'{scenario.name}: {mode} push {args.push}, '
                        f'{"seated" if seated else "not seated"} (MuJoCo)')
         print(f'  animation written to {args.animate}')
+    if args.replay:
+        if not push.rollouts:
+            raise InvalidInputError('push has no verification rollouts to replay '
+                                    '(set verify.rollouts > 0)', field='--replay')
+        same = _replay(scenario, fixels, spec, push.rollouts, tol)
+        claim = round(push.success_rate * push.rollouts)
+        agree = 'the same as claimed' if same == claim else f'NOT the claimed {claim}'
+        print(f'  replayed on the same {push.rollouts} starts, one at a time: {same} of '
+              f'{push.rollouts} seated, {agree}')
+        if same != claim:
+            return 4
     return 0 if seated else 3
+
+
+def _claim_lines(scenario, push) -> List[str]:
+    """Return what ``verify`` prints of a verified push's claim: its rate and its draws."""
+    v = scenario.verify
+    seated = round(push.success_rate * push.rollouts)
+    return [f'  claimed: seats in {seated} of {push.rollouts} perturbed rollouts '
+            f'({push.success_rate:.0%}, 95 % lower bound {push.success_lower:.2f}); '
+            f'{push.outcome}',
+            f'    on the first {push.rollouts} draws of verify.seed {v.seed}: start pose '
+            f'+-{_fmt(v.pose_uncertainty)}, fixel friction +-{v.friction_uncertainty:.0%} '
+            f'(draw_perturbations; --replay runs them again)']
+
+
+def _replay(scenario, fixels, spec, n: int, tol: float) -> int:
+    """Return how many of the first ``n`` perturbed starts seat ``spec``, one run each."""
+    from seating_planner.verification import draw_perturbations, simulate_push
+    part, v = scenario.problem.part, scenario.verify
+    draws = draw_perturbations(part, fixels, n, v.pose_uncertainty, v.friction_uncertainty,
+                               v.seed)
+    return sum(simulate_push(part, fixels, spec, scenario.execution.mode, tol,
+                             pose=pose, friction=mu)[0].kind == 'seated'
+               for pose, mu in zip(draws.poses, draws.friction))
 
 
 def main(argv: Optional[List[str]] = None) -> int:

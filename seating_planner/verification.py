@@ -15,7 +15,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 import math
 import time
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Any, Callable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -127,6 +127,9 @@ class RolloutOutcome:
         ``(k,)`` final gaps [m] (NaN: the fixel's ray misses the part).
     pose : numpy.ndarray
         ``(3,)`` final pose.
+    draw : int
+        Index of the perturbed start it ran from (:func:`draw_perturbations`; -1: a
+        start given by the caller).
 
     """
 
@@ -134,6 +137,7 @@ class RolloutOutcome:
     time: float
     gaps: np.ndarray
     pose: np.ndarray
+    draw: int = -1
 
 
 @dataclass(frozen=True)
@@ -151,7 +155,7 @@ class Perturbations:
 
 @dataclass
 class PushStats:
-    """Rollout outcomes of one push so far."""
+    """Rollout outcomes of one push so far, in draw order (draws 0, 1, ..., n - 1)."""
 
     outcomes: List[RolloutOutcome] = field(default_factory=list)
 
@@ -463,50 +467,87 @@ def describe_failure(outcomes: Sequence[RolloutOutcome], tol: float) -> str:
 
 
 @dataclass
-class VerificationRun:
-    """What :func:`verify_pushes` returns: the verified pushes and how the run ended."""
+class PushTrial:
+    """
+    One push of a verification: what it is, and the rollouts it has had.
 
-    stats: List[PushStats]
-    specs: List[PushSpec] = field(default_factory=list)
-    pooled: List[float] = field(default_factory=list)
+    The trial owns its statistics: whatever list it sits in, ``stats`` are the
+    rollouts of ``spec`` and of nothing else.
+
+    Attributes
+    ----------
+    spec : PushSpec
+        The push simulated.
+    label : object
+        The caller's name for the push (:func:`seating_planner.verified_plan.verify_plan`:
+        its candidate and the push point it reports), carried along untouched.
+    stats : PushStats
+        Rollouts of ``spec`` on draws 0 .. n - 1 (a stage stopped before all of a
+        push's rollouts finished adds none of them).
+    pooled : float
+        Seat rate pooled with the neighbours' (:func:`pooled_rates`; NaN until the run ends).
+
+    """
+
+    spec: PushSpec
+    label: Any = None
+    stats: PushStats = field(default_factory=PushStats)
+    pooled: float = math.nan
+
+
+@dataclass
+class VerificationRun:
+    """
+    What :func:`verify_pushes` returns: the pushes with their rollouts, and how the run ended.
+
+    ``trials`` holds every push given (in the order given, screened or not),
+    then the refinements in the order they were made.
+    """
+
+    trials: List[PushTrial]
     cancelled: bool = False
     budget_reached: bool = False
     rollouts_done: int = 0
 
 
-def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec],
+def verify_pushes(part: Part, fixels: Sequence[Fixel],
+                  pushes: Sequence[Union[PushSpec, PushTrial]],
                   rollouts: int, pose_uncertainty: Sequence[float],
                   friction_uncertainty: float, mode: str, seat_tolerance: float,
                   keep: int, seed: int = 0,
-                  progress: Optional[Callable[[int, int, int, int, List[PushStats]], None]] = None,
+                  progress: Optional[Callable[[int, int, int, int, List[PushTrial]], None]] = None,
                   should_stop: Optional[Callable[[], bool]] = None,
                   deadline: Optional[float] = None,
-                  neighbours: Optional[Callable[[int, int], Sequence[PushSpec]]] = None,
+                  neighbours: Optional[Callable[[PushTrial, int],
+                                                Sequence[Union[PushSpec, PushTrial]]]] = None,
                   pool_radius: float = 0.0, threads: int = 2) -> VerificationRun:
     """
     Roll out every push ``rollouts`` times under uncertainty (screening first).
 
     With more than ``keep`` pushes, each is first screened with
     :data:`SCREEN_ROLLOUTS` rollouts (at most :data:`MAX_SCREENED` pushes, in
-    the order given).  Then, for :data:`REFINE_ROUNDS` rounds, the
-    :data:`REFINE_TOP` best screened pushes get their ``neighbours`` screened
-    too (a local search: seat rates change within millimetres along a
-    boundary).  Then the ``keep`` best by Wilson lower bound get the
-    remaining rollouts, and the :data:`CONFIRM_TOP` best of those N more on
-    fresh draws (against the winner's curse of picking the best of many
-    noisy rates).  Rollout j of
-    every push starts from the same perturbed draw j.  Ties of the bound are
-    broken by the pooled seat rate of the push and its neighbours (points
-    within ``pool_radius``, directions within :data:`POOL_ANGLE`): on the same
-    draws, a push in the middle of a robust stretch of boundary is preferred
-    to one at its edge.
+    the order given; the others stay in the run without rollouts).  Then, for
+    :data:`REFINE_ROUNDS` rounds, the :data:`REFINE_TOP` best screened pushes
+    get their ``neighbours`` screened too (a local search: seat rates change
+    within millimetres along a boundary).  Then the ``keep`` best by Wilson
+    lower bound get the remaining rollouts, and the :data:`CONFIRM_TOP` best
+    of those N more on fresh draws (against the winner's curse of picking the
+    best of many noisy rates).  Rollout j of every push starts from the same
+    perturbed draw j, so a push with n rollouts ran on draws 0 .. n - 1 of
+    ``draw_perturbations(part, fixels, n, pose_uncertainty,
+    friction_uncertainty, seed)``, whatever else the run held.  Ties of the
+    bound are broken by the pooled seat rate of the push and its neighbours
+    (points within ``pool_radius``, directions within :data:`POOL_ANGLE`): on
+    the same draws, a push in the middle of a robust stretch of boundary is
+    preferred to one at its edge.
 
     Parameters
     ----------
     part, fixels
         The scenario's part (at its start pose) and fixels.
-    specs : sequence of PushSpec
-        Candidate pushes, in order of preference.
+    pushes : sequence of PushSpec or PushTrial
+        Candidate pushes, in order of preference (a bare PushSpec is labelled with
+        its index).
     rollouts : int
         N > 0.
     pose_uncertainty, friction_uncertainty
@@ -520,14 +561,14 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
     seed : int
         Seed of the perturbation draws.
     progress : callable, optional
-        ``progress(checked, total, done, planned, stats)`` after every batch.
+        ``progress(checked, total, done, planned, trials)`` after every batch.
     should_stop : callable, optional
         Polled between batches; True stops at once (``cancelled``).
     deadline : float, optional
         A ``time.perf_counter()`` value; the run stops there (``budget_reached``).
     neighbours : callable, optional
-        ``neighbours(i, round)`` returns pushes near push i (appended to the
-        run, so indices past ``len(specs)`` are refinements).
+        ``neighbours(trial, round)`` returns pushes near ``trial`` (appended to the
+        run's trials).
     pool_radius : float
         [m] neighbourhood of the tie-break (0: none).
     threads : int
@@ -536,21 +577,18 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
     Returns
     -------
     VerificationRun
-        ``stats`` in the order of the pushes (given, then refinements);
-        ``specs`` holds all of them.
 
     """
-    specs = list(specs)[:MAX_SCREENED] if len(specs) > keep else list(specs)
-    count = len(specs)
-    stats = [PushStats() for _ in specs]
-    run = VerificationRun(stats=stats, specs=specs)
+    trials = [_as_trial(p, i) for i, p in enumerate(pushes)]
+    run = VerificationRun(trials=trials)
+    screening = len(trials) > keep
+    count = min(len(trials), MAX_SCREENED) if screening else len(trials)
     if not count:
         return run
     confirm = min(CONFIRM_TOP, keep, count) if count > 1 else 0
     draws = draw_perturbations(part, fixels, rollouts * (2 if confirm else 1),
                                pose_uncertainty, friction_uncertainty, seed)
-    screen = min(rollouts, SCREEN_ROLLOUTS) if count > keep else rollouts
-    screening = count > keep
+    screen = min(rollouts, SCREEN_ROLLOUTS) if screening else rollouts
     refine = REFINE_ROUNDS if screening and neighbours is not None else 0
     planned = (count + refine * REFINE_TOP * 4) * screen + \
         (min(keep, count) * (rollouts - screen) if screening else 0) + confirm * rollouts
@@ -564,55 +602,69 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel], specs: Sequence[PushSpec]
         return run.cancelled or run.budget_reached
 
     with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=threads) as engine:
-        def stage(indices: Sequence[int], first: int, last: int) -> None:
-            jobs, owners = [], []
-            for i in indices:
-                for j in range(first, last):
-                    jobs.append((specs[i], j, draws.poses[j], draws.friction[j]))
-                    owners.append(i)
+        def stage(batch: Sequence[PushTrial], first: int, last: int) -> None:
+            jobs = [(trial.spec, j, draws.poses[j], draws.friction[j])
+                    for trial in batch for j in range(first, last)]
             if not jobs or halt():
                 return
 
             def tick(done: int) -> bool:
                 if progress is not None:
-                    progress(sum(s.n >= last for s in stats), len(stats), finished[0] + done,
-                             planned, stats)
+                    progress(sum(t.stats.n >= last for t in trials), len(trials),
+                             finished[0] + done, planned, trials)
                 return not halt()
 
             outcomes, _ = engine.run(jobs, tick)
-            for owner, outcome in zip(owners, outcomes):
-                if outcome is not None:
-                    stats[owner].outcomes.append(outcome)
-                    finished[0] += 1
+            width = last - first
+            for k, trial in enumerate(batch):
+                mine = outcomes[k * width:(k + 1) * width]
+                finished[0] += sum(o is not None for o in mine)
+                if all(o is not None for o in mine):   # a stage counts whole or not at all
+                    for j, outcome in zip(range(first, last), mine):
+                        outcome.draw = j
+                        trial.stats.outcomes.append(outcome)
             if progress is not None:
-                progress(sum(s.n >= last for s in stats), len(stats), finished[0], planned,
-                         stats)
+                progress(sum(t.stats.n >= last for t in trials), len(trials), finished[0],
+                         planned, trials)
 
-        def best(limit: int, least: int = 0) -> List[int]:
-            pooled = pooled_rates(specs, stats, pool_radius)
-            order = sorted((i for i in range(len(stats)) if stats[i].n >= least),
-                           key=lambda i: (-_lower(stats[i]), -pooled[i], i))
-            return order[:limit]
+        def best(limit: int, least: int = 1) -> List[PushTrial]:
+            pooled = pooled_rates([t.spec for t in trials], [t.stats for t in trials],
+                                  pool_radius)
+            order = sorted((i for i in range(len(trials)) if trials[i].stats.n >= least),
+                           key=lambda i: (-_lower(trials[i].stats), -pooled[i], i))
+            return [trials[i] for i in order[:limit]]
 
-        stage(range(count), 0, screen)
+        def in_order(batch: Sequence[PushTrial]) -> List[PushTrial]:
+            rank = {id(t): i for i, t in enumerate(trials)}
+            return sorted(batch, key=lambda t: rank[id(t)])
+
+        stage(trials[:count], 0, screen)
         for round_ in range(refine):
             if run.cancelled or run.budget_reached:
                 break
-            first = len(specs)
-            for i in best(REFINE_TOP):
-                if stats[i].seated == 0:
+            first = len(trials)
+            for trial in best(REFINE_TOP):
+                if trial.stats.seated == 0:
                     continue
-                for spec in neighbours(i, round_):
-                    specs.append(spec)
-                    stats.append(PushStats())
-            stage(range(first, len(specs)), 0, screen)
+                trials.extend(_as_trial(p, len(trials) + i)
+                              for i, p in enumerate(neighbours(trial, round_)))
+            stage(trials[first:], 0, screen)
         if screening and rollouts > screen and not (run.cancelled or run.budget_reached):
-            stage(sorted(best(keep)), screen, rollouts)
+            stage(in_order(best(keep, least=screen)), screen, rollouts)
         if confirm and not (run.cancelled or run.budget_reached):
-            stage(sorted(best(confirm, least=rollouts)), rollouts, 2 * rollouts)
+            stage(in_order(best(confirm, least=rollouts)), rollouts, 2 * rollouts)
     run.rollouts_done = finished[0]
-    run.pooled = pooled_rates(specs, stats, pool_radius)
+    for trial, rate in zip(trials, pooled_rates([t.spec for t in trials],
+                                                [t.stats for t in trials], pool_radius)):
+        trial.pooled = rate
     return run
+
+
+def _as_trial(push: Union[PushSpec, PushTrial], index: int) -> PushTrial:
+    """Return ``push`` as a trial of its own (a PushSpec is labelled ``index``)."""
+    if isinstance(push, PushTrial):
+        return push
+    return PushTrial(spec=push, label=index)
 
 
 def pooled_rates(specs: Sequence[PushSpec], stats: Sequence[PushStats],

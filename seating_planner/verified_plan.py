@@ -20,7 +20,7 @@ from seating_planner.geometry import pose_matrix, to_fixture
 from seating_planner.jamming import can_hold, contacts_at, held_wrench, jamming_subset
 from seating_planner.ranking import PushPoint
 from seating_planner.verification import (
-    hold_force, HOLD_TIME_SCALE, PushSpec, summarize, verify_pushes, VerifyProgress)
+    hold_force, HOLD_TIME_SCALE, PushSpec, PushTrial, summarize, verify_pushes, VerifyProgress)
 
 #: Refinement steps: round k moves a push by REFINE_STEPS[k] times the candidate spacing
 #: (perimeter / 64) along the boundary each way, or turns a vertex push by that fraction
@@ -143,21 +143,24 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
     strike_default = float(np.median(region_sizes)) if region_sizes else \
         float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
-    specs, made, chosen = [], [], []
+    tried: List[Candidate] = []
 
-    def add(cand: Candidate, seed: Optional[PushPoint]) -> PushSpec:
+    def trial(cand: Candidate, seed: Optional[PushPoint]) -> PushTrial:
+        """Return the trial of ``cand``: its PushSpec, labelled with it and its PushPoint."""
         if mode == 'hold':
             magnitude = hold_force(part)
         elif seed is not None:
             magnitude = float(np.linalg.norm(seed.impulse[:2]))
         else:
             magnitude = strike_default
-        chosen.append(cand)
-        made.append(_push_point(cand, seed, pose, mode, magnitude, scenario.problem.time_step))
-        return PushSpec(np.asarray(cand.position), np.asarray(cand.direction), magnitude)
+        tried.append(cand)
+        point = _push_point(cand, seed, pose, mode, magnitude, scenario.problem.time_step)
+        # The push simulated is the one reported, as a user gets it back from the point
+        # (push_spec): a spec kept from the candidate differs from it by round-off, which
+        # can flip a marginal rollout.
+        return PushTrial(spec=push_spec(scenario, point), label=(cand, point))
 
-    for i in order:
-        specs.append(add(cands[i], seeds[i]))
+    trials = [trial(cands[i], seeds[i]) for i in order]
     cones = {v: (d[0], d[-1]) for v, d in vertex_directions(
         boundary, scenario.pusher.friction, 2)} if boundary.kind == 'polygon' else {}
 
@@ -165,36 +168,36 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
 
     def known(cand: Candidate) -> bool:
         return any(np.linalg.norm(c.position - cand.position) <= dedup and
-                   float(np.dot(c.direction, cand.direction)) >= 1.0 - 1e-12 for c in chosen)
+                   float(np.dot(c.direction, cand.direction)) >= 1.0 - 1e-12 for c in tried)
 
-    def neighbours(i: int, round_: int) -> List[PushSpec]:
+    def neighbours(near_of: PushTrial, round_: int) -> List[PushTrial]:
         out = []
-        for near in _nearby(boundary, chosen[i], REFINE_STEPS[round_], cones):
+        for near in _nearby(boundary, near_of.label[0], REFINE_STEPS[round_], cones):
             if not known(near) and seated_balance(seated, near, pose)[0]:
-                out.append(add(near, None))
+                out.append(trial(near, None))
         return out
 
     tol = scenario.execution.seat_tolerance * float(boundary.scale)
 
-    def report(checked, total, done, planned, stats):
+    def report(checked, total, done, planned, so_far):
         if progress is None:
             return
-        best = _ranked(made, stats, tol)
+        best = _ranked(so_far, tol)
         progress(VerifyProgress(candidates_checked=checked, candidates_total=total,
                                 rollouts_done=done, rollouts_total=planned,
                                 best=best[0] if best and best[0].rollouts else None))
 
-    run = verify_pushes(part, fixels, specs, verify.rollouts, verify.pose_uncertainty,
+    run = verify_pushes(part, fixels, trials, verify.rollouts, verify.pose_uncertainty,
                         verify.friction_uncertainty, mode, tol, verify.candidates,
                         seed=verify.seed, progress=report, should_stop=should_stop,
                         deadline=deadline, neighbours=neighbours,
                         pool_radius=POOL_SPACING * boundary.perimeter / 64,
                         threads=verify.threads)
-    ranked = _ranked(made, run.stats, tol, run.pooled)
-    return VerifiedPushes(points=tuple(ranked), cancelled=run.cancelled,
+    return VerifiedPushes(points=tuple(_ranked(run.trials, tol)), cancelled=run.cancelled,
                           budget_reached=run.budget_reached,
-                          candidates=len(cands) + len(made) - len(order),
-                          screened=sum(1 for s in run.stats if s.n), rollouts=run.rollouts_done)
+                          candidates=len(cands) - len(order) + len(run.trials),
+                          screened=sum(1 for t in run.trials if t.stats.n),
+                          rollouts=run.rollouts_done)
 
 
 def push_spec(scenario, point: PushPoint) -> PushSpec:
@@ -262,15 +265,16 @@ def _match_seed(cand: Candidate, points: Sequence[PushPoint], pose: np.ndarray
     return None
 
 
-def _ranked(made: Sequence[PushPoint], stats, tol: float,
-            pooled: Sequence[float] = ()) -> List[PushPoint]:
+def _ranked(trials: Sequence[PushTrial], tol: float) -> List[PushPoint]:
+    """Return the trials' push points with their own rollouts, best ``success_lower`` first."""
     out, keys = [], []
-    for k, point in enumerate(made):
-        if k < len(stats) and stats[k].n:
-            point = replace(point, **summarize(stats[k], tol))
+    for trial in trials:
+        point = trial.label[1]
+        if trial.stats.n:
+            point = replace(point, **summarize(trial.stats, tol))
         out.append(point)
         lower = -1.0 if math.isnan(point.success_lower) else point.success_lower
-        near = pooled[k] if k < len(pooled) and not math.isnan(pooled[k]) else -1.0
+        near = -1.0 if math.isnan(trial.pooled) else trial.pooled
         keys.append((-lower, -near, -point.rollouts))
     order = sorted(range(len(out)), key=lambda k: keys[k])
     return [out[k] for k in order]

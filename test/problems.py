@@ -238,3 +238,44 @@ def jamming_fixture() -> Problem:
     contacts = [Contact(r, (np.cos(a), np.sin(a)), g, m)
                 for r, a, g, m in zip(points, angles, gaps, mus)]
     return Problem(Part(mass=2.855, inertia=2.862), contacts, time_step=1.0)
+
+
+def _verified_doc(name, inertia, pose, points, fixels) -> dict:
+    """Return a verified scenario mapping (the shipped verified settings) of a polygon part."""
+    return {
+        'name': name, 'time_step': 1.0,
+        'part': {'mass': 1.0, 'inertia': inertia, 'velocity': [0.0, 0.0, 0.0], 'pose': pose,
+                 'boundary': {'kind': 'polygon', 'points': points}},
+        'fixels': [{'position': p, 'normal': n, 'friction': 0.15} for p, n in fixels],
+        'pusher': {'friction': 0.1},
+        'push_region': {'resolution': 0.01, 'max_push_points': 10,
+                        'require_stability': False, 'time_budget': 60.0},
+        'execution': {'mode': 'hold', 'seat_tolerance': 0.001},
+        'verify': {'rollouts': 32, 'pose_uncertainty': [0.003, 0.003, 0.003],
+                   'friction_uncertainty': 0.2, 'candidates': 10, 'seed': 0},
+    }
+
+
+#: Verified scenarios that are not shipped (fixtures no one tuned the planner on): polygon
+#: parts centred on their centroids, each against a side stop and two floor fixels, with
+#: more than 48 candidate pushes (the screening cap) each.
+UNSEEN_VERIFIED = {
+    'trapezoid': _verified_doc(
+        'trapezoid', 0.271242, [0.015, 0.04, 0.05],
+        [[-0.777419, -0.435484], [0.922581, -0.435484], [0.622581, 0.464516],
+         [-0.777419, 0.464516]],
+        [([-0.777419, 0.064516], [1.0, 0.0]), ([-0.377419, -0.435484], [0.0, 1.0]),
+         ([0.622581, -0.435484], [0.0, 1.0])]),
+    'house': _verified_doc(
+        'house', 0.148186, [0.01, 0.03, -0.04],
+        [[-0.5, -0.457407], [0.5, -0.457407], [0.5, 0.242593], [0.0, 0.642593],
+         [-0.5, 0.242593]],
+        [([-0.5, -0.157407], [1.0, 0.0]), ([-0.3, -0.457407], [0.0, 1.0]),
+         ([0.3, -0.457407], [0.0, 1.0])]),
+    'tee': _verified_doc(
+        'tee', 0.200032, [0.012, 0.03, 0.04],
+        [[-0.2, -0.712162], [0.2, -0.712162], [0.2, 0.087838], [0.7, 0.087838],
+         [0.7, 0.387838], [-0.7, 0.387838], [-0.7, 0.087838], [-0.2, 0.087838]],
+        [([-0.2, -0.412162], [1.0, 0.0]), ([-0.5, 0.087838], [0.0, 1.0]),
+         ([0.5, 0.087838], [0.0, 1.0])]),
+}

@@ -1,8 +1,10 @@
 """Scenario loading, model validation and the command line: answers and one-line errors."""
 
+import dataclasses
 import json
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 
@@ -192,7 +194,7 @@ def test_verify_in_mujoco_prints_the_outcome_and_animates_the_held_push(tmp_path
     code = main(['verify', str(SCENARIOS / 'verified' / 'rectangle_fixels.yaml'),
                  '--animate', str(gif)])
     out = capsys.readouterr().out
-    assert 'verified: seats in' in out
+    assert 'claimed: seats in' in out
     line = next(t for t in out.splitlines() if 'MuJoCo (hold' in t)
     assert ('NOT seated' in line) == (code == 3)
     assert code == 0 and 'seated and at rest' in line
@@ -208,6 +210,45 @@ def test_verify_in_mujoco_explains_a_failure(capsys):
     assert 'NOT seated: jammed: contacts 2, 3 hold, gap 1 open' in line
     gap = float(line.split('end gaps (')[1].split(',')[0])
     assert gap > 0.00125       # the open gap it names is open beyond the tolerance
+
+
+@pytest.mark.slow
+def test_verify_replays_a_claim_on_the_draws_it_was_claimed_on(capsys):
+    # the bracket's second verified push (issue 19: its claim once belonged to another push)
+    code = main(['verify', str(SCENARIOS / 'verified' / 'l_bracket.yaml'), '--push', '2',
+                 '--replay'])
+    out = capsys.readouterr().out
+    claim = re.search(r'claimed: seats in (\d+) of (\d+) perturbed rollouts', out)
+    assert claim, out
+    seated, n = claim.groups()
+    assert f'on the first {n} draws of verify.seed 0: start pose' in out
+    assert f'{seated} of {n} seated, the same as claimed' in out
+    assert code in (0, 3)
+
+
+def test_verify_replay_says_when_a_claim_does_not_reproduce(monkeypatch, capsys):
+    # a plan whose top claim is not its push's own: the replay exits 4 and says so
+    from seating_planner import cli
+
+    real = cli.Planner.plan
+
+    def doctored(self, scenario, *args, **kwargs):
+        result = real(self, scenario, *args, **kwargs)
+        top = result.push_points[0]
+        wrong = dataclasses.replace(top, success_rate=top.success_rate - 0.5)
+        return dataclasses.replace(result, push_points=(wrong,) + result.push_points[1:])
+
+    monkeypatch.setattr(cli.Planner, 'plan', doctored)
+    code = main(['verify', str(SCENARIOS / 'verified' / 'rectangle_fixels.yaml'), '--replay'])
+    out = capsys.readouterr().out
+    assert code == 4
+    assert 'NOT the claimed' in out
+
+
+@pytest.mark.parametrize('extra', [[], ['--engine', 'multistep']])
+def test_verify_replay_needs_a_verified_push_in_mujoco(extra, capsys):
+    assert main(['verify', str(SCENARIOS / 'rectangle_fixels.yaml'), '--replay'] + extra) == 2
+    assert '--replay' in capsys.readouterr().err
 
 
 def test_verify_rejects_a_push_index_out_of_range(capsys):

@@ -156,7 +156,7 @@ def test_rollouts_are_deterministic_for_a_seed_whatever_the_threads(threads):
                                           hold_force(part))]
     runs = [verify_pushes(part, fixels, specs, 6, (0.004, 0.004, 0.003), 0.2, 'hold', 1.5e-3,
                           keep=2, seed=9, threads=n) for n in (2, threads)]
-    for a, b in zip(runs[0].stats, runs[1].stats):
+    for a, b in zip((t.stats for t in runs[0].trials), (t.stats for t in runs[1].trials)):
         assert [o.kind for o in a.outcomes] == [o.kind for o in b.outcomes]
         np.testing.assert_array_equal([o.pose for o in a.outcomes],
                                       [o.pose for o in b.outcomes])
