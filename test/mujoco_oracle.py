@@ -216,10 +216,12 @@ PLATE_HEIGHT_RTOL = 0.05
 #: Tip start: clearance = 2 x (max position error + size x angle error) + this x size.
 CLEAR_RTOL = 0.01
 #: Early stop of the tip rollouts: checked every CHUNK steps on the last REST_STEPS steps.
-CHUNK = 500
+CHUNK = 250
 REST_STEPS = 200
-#: A part farther than this times its size from the goal has failed for good.
-LOST_RTOL = 0.5
+#: A part farther than this times its size from the goal, or turned by more than LOST_ANGLE
+#: [rad], has failed for good (the starts are within a few percent and a few degrees).
+LOST_RTOL = 0.25
+LOST_ANGLE = 0.3
 
 
 def tip_xml(doc, friction, point, direction, force, tip, offset, pusher_friction):
@@ -355,7 +357,8 @@ def _run_tip(doc, jobs, force, tip, clearance, horizon, early_stop, depth_every=
         speed = np.hypot(v[..., 0], v[..., 1]) + np.abs(v[..., 2]) * size + np.abs(v[..., 3])
         at_rest = np.all(speed < REST_RTOL * size, axis=1)
         rest[live] = at_rest
-        far = np.hypot(*(traj[:, -1, 1:3] - pose0[:2]).T) > LOST_RTOL * size
+        far = ((np.hypot(*(traj[:, -1, 1:3] - pose0[:2]).T) > LOST_RTOL * size)
+               | (np.abs(traj[:, -1, 3] - pose0[2]) > LOST_ANGLE))
         if early_stop:
             done = at_rest | far
             stop[live[done]] = (c + 1) * CHUNK * DT
@@ -556,14 +559,19 @@ def push_lines(doc, tip, points=120, vertex_directions=5):
 def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64,
                   confirm=5, seed=20261222, pose_uncertainty=None, friction_uncertainty=None,
                   pusher_friction_uncertainty=0.0, pusher_friction=None, points=120,
-                  vertex_directions=5, batch=512):
+                  vertex_directions=5, batch=512, horizon_screen=3.0, prescreen=4,
+                  keep=0.25):
     """
     Search many push lines for the tip and return ``(best, confirmed)``.
 
     Lines come from ``push_lines``; those blocked at the nominal pose (``line_blocked``)
-    are dropped.  Each line is screened on ``rollouts_screen`` rollouts (the same draws
-    for every line), the best ``confirm`` (by rate, then by the mean stop time) are
-    rerun on ``rollouts_confirm`` fresh draws.  ``confirmed`` is a list of
+    are dropped.  Each line is screened on the first ``prescreen`` of ``rollouts_screen``
+    draws (the same draws for every line); the best fraction ``keep`` of them (at least
+    4 x ``confirm``, ties at the cut kept) on all ``rollouts_screen``; the best
+    ``confirm`` (by screen rate, then by the mean stop time) are rerun on
+    ``rollouts_confirm`` fresh draws.  The screen runs ``horizon_screen`` seconds
+    (the seated rollouts come to rest within about 2 s), the confirmation ``HORIZON``.
+    ``confirmed`` is a list of
     ``(point, direction, rate, screen_rate)`` best first; ``best`` its first
     ``(point, direction, rate)``.  ``force`` defaults to mass x size / 0.5 s^2.
     """
@@ -578,22 +586,40 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
     lines = [ln for ln in push_lines(doc, tip, points, vertex_directions)
              if not line_blocked(doc, ln[0], ln[1], tip, clear)]
 
-    def rates(cands, n, draw_seed):
-        poses, mus, factors = _draws(doc, n, draw_seed, du, df, pusher_friction_uncertainty)
-        jobs = [(p, d, poses[k], mus[k], mu_p * factors[k]) for p, d in cands for k in range(n)]
+    def rates(cands, lo_draw, hi_draw, draw_seed, horizon):
+        poses, mus, factors = _draws(doc, hi_draw, draw_seed, du, df,
+                                     pusher_friction_uncertainty)
+        jobs = [(p, d, poses[k], mus[k], mu_p * factors[k])
+                for p, d in cands for k in range(lo_draw, hi_draw)]
         seated, stop = [], []
         for lo in range(0, len(jobs), batch):
-            out = _run_tip(doc, jobs[lo:lo + batch], force, tip, clear, HORIZON, True)
+            out = _run_tip(doc, jobs[lo:lo + batch], force, tip, clear, horizon, True)
             seated.append(_judge(doc, out)['seated'])
             stop.append(out['stop'])
-        seated = np.concatenate(seated).reshape(len(cands), n)
-        stop = np.concatenate(stop).reshape(len(cands), n)
-        return seated.mean(axis=1), stop.mean(axis=1)
+        shape = (len(cands), hi_draw - lo_draw)
+        return (np.concatenate(seated).reshape(shape).sum(axis=1),
+                np.concatenate(stop).reshape(shape).sum(axis=1))
 
-    screen, stop = rates(lines, rollouts_screen, seed)
-    order = sorted(range(len(lines)), key=lambda i: (-screen[i], stop[i], i))[:confirm]
+    first = min(prescreen, rollouts_screen)
+    wins, stop = rates(lines, 0, first, seed, horizon_screen)
+    if first < rollouts_screen and len(lines) > 4 * confirm:
+        cut = sorted(wins, reverse=True)[max(4 * confirm, int(keep * len(lines))) - 1]
+        kept = [i for i in range(len(lines)) if wins[i] >= cut]
+        more_wins, more_stop = rates([lines[i] for i in kept], first, rollouts_screen, seed,
+                                     horizon_screen)
+        runs = np.full(len(lines), first)
+        for j, i in enumerate(kept):
+            wins[i] += more_wins[j]
+            stop[i] += more_stop[j]
+            runs[i] = rollouts_screen
+    else:
+        runs = np.full(len(lines), first)
+    screen, stop = wins / runs, stop / runs
+    order = sorted(range(len(lines)), key=lambda i: (-runs[i], -screen[i], stop[i], i))
+    order = order[:confirm]
     top = [lines[i] for i in order]
-    final, _ = rates(top, rollouts_confirm, seed + 1)
+    final, _ = rates(top, 0, rollouts_confirm, seed + 1, HORIZON)
+    final = final / rollouts_confirm
     confirmed = sorted(((top[j][0], top[j][1], float(final[j]), float(screen[order[j]]))
                         for j in range(len(top))), key=lambda r: -r[2])
     best = confirmed[0][:3] if confirmed else None
