@@ -417,7 +417,7 @@ def first_contact(doc, point, direction, tip, pose=None):
     hit = np.abs(side) <= half
     if not np.any(hit):
         return math.inf, None
-    s_part = along[hit] - profile(side[hit])
+    s_part = along[hit] + profile(side[hit])
     first = int(np.argmin(s_part))
     return float(s_part[first]), dense[hit][first]
 
