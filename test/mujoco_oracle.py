@@ -224,36 +224,17 @@ LOST_RTOL = 0.25
 LOST_ANGLE = 0.3
 
 
-def _window(doc, centres, radius):
-    """Return the mask of outline edges within ``radius`` of a part-frame centre."""
-    poly = outline(doc)
-    a, e = poly, np.roll(poly, -1, axis=0) - poly
-    keep = np.zeros(len(poly), dtype=bool)
-    for c in centres:
-        t = np.clip(np.einsum('ij,ij->i', c - a, e) / np.einsum('ij,ij->i', e, e), 0, 1)
-        keep |= np.hypot(*(a + t[:, None] * e - c).T) <= radius
-    return keep
-
-
-def tip_xml(doc, friction, point, direction, force, tip, offset, pusher_friction, keep=None,
-            speed=None):
+def tip_xml(doc, friction, point, direction, force, tip, offset, pusher_friction, speed=None):
     """
     Return MJCF text of the part, the fixels and a robot's tip on a slide joint.
 
     The tip's front (sphere: its leading point, plate: its face) starts at
     ``point - offset * direction`` and moves along ``direction``; joint position 0 is
     the start.  The part's three joints come first (qpos[0:3] = its pose), the tip's last.
-    The part's capsules are those of ``model_xml``; with ``keep`` (a mask over the
-    outline's edges) only those edges get one.  The joint's damping makes the tip's free
+    The part and the fixels are those of ``model_xml``.  The joint's damping makes the tip's free
     speed ``speed`` x size per second (default ``TIP_SPEED_RTOL``).
     """
     base = model_xml(doc, friction)
-    if keep is not None:
-        head, rest = base.split('<geom type="capsule"', 1)
-        caps = ('<geom type="capsule"' + rest).split('/>', len(keep))
-        tail = caps[-1]
-        caps = [c + '/>' for c in caps[:-1]]
-        base = head + ''.join(c for c, k in zip(caps, keep) if k) + tail
     size = size_of(doc)
     mass = float(doc['part']['mass'])
     d = np.asarray(direction, dtype=float)
@@ -326,15 +307,13 @@ def _draws(doc, rollouts, seed, du, df, dp):
 
 
 def _run_tip(doc, jobs, force, tip, clearance, horizon, early_stop, depth_every=0,
-             window=None, speed=None):
+             speed=None):
     """
     Roll out ``jobs`` = [(point, direction, pose, fixel frictions, pusher friction)].
 
     Return a dict of per-job arrays: final state, whether at rest, the stop time, and
     the largest penetration over the sampled states (see ``penetration``): the state at
     the end of every chunk and, with ``depth_every`` > 0, every ``depth_every``-th step.
-    With ``window`` only the outline within ``window`` x size of the fixels and of the
-    tip's first contact (part frame, nominal pose) gets capsules.
     """
     size = size_of(doc)
     models, cache = [], {}
@@ -342,18 +321,8 @@ def _run_tip(doc, jobs, force, tip, clearance, horizon, early_stop, depth_every=
         key = (tuple(point), tuple(direction))
         if key not in cache:
             offset = tip_offset(doc, point, direction, tip, clearance)
-            keep = None
-            if window is not None:
-                _, contact = first_contact(doc, point, direction, tip)
-                centres = [np.array(f['position'], dtype=float) for f in doc['fixels']]
-                if contact is not None:
-                    centres.append(contact)
-                pose = np.array(doc['part']['pose'], dtype=float)
-                cs, sn = math.cos(pose[2]), math.sin(pose[2])
-                local = [np.array([[cs, sn], [-sn, cs]]) @ (c - pose[:2]) for c in centres]
-                keep = _window(doc, local, window * size)
             cache[key] = mujoco.MjModel.from_xml_string(
-                tip_xml(doc, mu, point, direction, force, tip, offset, mu_p, keep, speed))
+                tip_xml(doc, mu, point, direction, force, tip, offset, mu_p, speed))
         model = copy.copy(cache[key])
         nf = len(mu)
         # Fixel spheres are the first geoms of the world body; the tip's geom is the last.
@@ -598,7 +567,7 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
                   confirm=5, seed=20261222, pose_uncertainty=None, friction_uncertainty=None,
                   pusher_friction_uncertainty=0.0, pusher_friction=None, points=120,
                   vertex_directions=5, batch=512, horizon_screen=3.0, prescreen=4,
-                  keep=0.25, window=0.3, tip_speed=None):
+                  keep=0.25, tip_speed=None):
     """
     Search many push lines for the tip and return ``(best, confirmed)``.
 
@@ -607,9 +576,7 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
     draws (the same draws for every line); the best fraction ``keep`` of them (at least
     4 x ``confirm``, ties at the cut kept) on all ``rollouts_screen``; the best
     ``confirm`` (by screen rate, then by the mean stop time) are rerun on
-    ``rollouts_confirm`` fresh draws.  The screen models only the outline within
-    ``window`` x size of the fixels and of the tip's contact (None: all of it), the
-    confirmation all of it.  The screen runs ``horizon_screen`` seconds
+    ``rollouts_confirm`` fresh draws.  The screen runs ``horizon_screen`` seconds
     (the seated rollouts come to rest within about 2 s), the confirmation ``HORIZON``.
     ``confirmed`` is a list of
     ``(point, direction, rate, screen_rate)`` best first; ``best`` its first
@@ -627,7 +594,7 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
     lines = [ln for ln in push_lines(doc, tip, points, vertex_directions)
              if not line_blocked(doc, ln[0], ln[1], tip, clear)]
 
-    def rates(cands, lo_draw, hi_draw, draw_seed, horizon, win):
+    def rates(cands, lo_draw, hi_draw, draw_seed, horizon):
         poses, mus, factors = _draws(doc, hi_draw, draw_seed, du, df,
                                      pusher_friction_uncertainty)
         jobs = [(p, d, poses[k], mus[k], mu_p * factors[k])
@@ -635,7 +602,7 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
         seated, stop = [], []
         for lo in range(0, len(jobs), batch):
             out = _run_tip(doc, jobs[lo:lo + batch], force, tip, clear, horizon, True,
-                           window=win, speed=tip_speed)
+                           speed=tip_speed)
             seated.append(_judge(doc, out)['seated'])
             stop.append(out['stop'])
         shape = (len(cands), hi_draw - lo_draw)
@@ -643,12 +610,12 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
                 np.concatenate(stop).reshape(shape).sum(axis=1))
 
     first = min(prescreen, rollouts_screen)
-    wins, stop = rates(lines, 0, first, seed, horizon_screen, window)
+    wins, stop = rates(lines, 0, first, seed, horizon_screen)
     if first < rollouts_screen and len(lines) > 4 * confirm:
         cut = sorted(wins, reverse=True)[max(4 * confirm, int(keep * len(lines))) - 1]
         kept = [i for i in range(len(lines)) if wins[i] >= cut]
         more_wins, more_stop = rates([lines[i] for i in kept], first, rollouts_screen, seed,
-                                     horizon_screen, window)
+                                     horizon_screen)
         runs = np.full(len(lines), first)
         for j, i in enumerate(kept):
             wins[i] += more_wins[j]
@@ -660,7 +627,7 @@ def best_push_tip(path, tip, force=None, rollouts_screen=16, rollouts_confirm=64
     order = sorted(range(len(lines)), key=lambda i: (-runs[i], -screen[i], stop[i], i))
     order = order[:confirm]
     top = [lines[i] for i in order]
-    final, _ = rates(top, 0, rollouts_confirm, seed + 1, HORIZON, None)
+    final, _ = rates(top, 0, rollouts_confirm, seed + 1, HORIZON)
     final = final / rollouts_confirm
     confirmed = sorted(((top[j][0], top[j][1], float(final[j]), float(screen[order[j]]))
                         for j in range(len(top))), key=lambda r: -r[2])
