@@ -210,7 +210,8 @@ def seat_rate(path, point, direction, force, rollouts=64, seed=20261215):
 TIP_MASS_RATIO = 0.2
 #: Terminal free speed of the tip, times the part size per second (sets the joint damping).
 TIP_SPEED_RTOL = 0.25
-#: Flat plate: thickness and height, times the part size.
+#: Flat plate: thickness and height, times the part size.  Its ``width`` (the tip dict) is
+#: the whole width across the line: the MJCF box gets half of it as its half-size.
 PLATE_THICK_RTOL = 0.01
 PLATE_HEIGHT_RTOL = 0.05
 #: Tip start: clearance = 2 x (max position error + size x angle error) + this x size.
