@@ -20,6 +20,8 @@ setup(
          sorted(glob('config/scenarios/*.yaml'))),
         ('share/' + package_name + '/config/scenarios/verified',
          sorted(glob('config/scenarios/verified/*.yaml'))),
+        ('share/' + package_name + '/config/scenarios/verified_small',
+         sorted(glob('config/scenarios/verified_small/*.yaml'))),
     ],
     python_requires='>=3.11',
     install_requires=['numpy', 'scipy', 'osqp', 'PyYAML'],

@@ -6,7 +6,8 @@ Verification benchmark: MuJoCo rollouts of held pushes under uncertainty.
    confirmed on 32 fresh draws), and how the verification time grows with the
    number of candidates and of rollouts.
 2. Seat rates under uncertainty: today's top one-step push against the top verified
-   push (config/scenarios/verified/), each rolled out 64 times on fresh draws.
+   push (config/scenarios/verified_small/: a force applied to the part), each rolled
+   out 64 times on fresh draws.  The robot's tip: benchmarks/bench_tip.py.
 
 Usage: ``.venv/bin/python benchmarks/bench_verify.py [--quick]``.  Figures depend on
 the machine and its load: the machine, date and load average are printed.
@@ -30,7 +31,7 @@ NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')
 
 
 def _scenario(name):
-    return load_scenario(ROOT / 'config' / 'scenarios' / 'verified' / f'{name}.yaml')
+    return load_scenario(ROOT / 'config' / 'scenarios' / 'verified_small' / f'{name}.yaml')
 
 
 def _specs(scenario, points):

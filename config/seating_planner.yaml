@@ -18,6 +18,12 @@ seating_planner:
     default_fixel_friction: 0.1  # used for a fixel whose friction is NaN [-]
     pusher:
       friction: 0.0             # Coulomb friction between pusher and part [-]
+      tip:                      # the robot's tip in verified plans
+        shape: ''               # round | flat | applied_force; '': round (hold), applied_force (strike)
+        radius: 0.0             # round tip [m]; 0: 1 % of the part size
+        width: 0.0              # flat tip across its line [m]; 0: 25 % of the part size
+      approach_speed: 0.0       # speed limit of the tip along its line [m/s]; 0: size / 4 per s
+      lateral_stiffness: 0.0    # [N/m] across the line (compliant robot); 0: held rigidly
     push_region:
       resolution: 0.01          # pieces shorter than this are not split further [m]
       max_push_points: 10       # ranked push points to report (a request's 0 means this)
@@ -35,6 +41,7 @@ seating_planner:
       rollouts: 32              # MuJoCo rollouts per fully verified candidate push
       pose_uncertainty: [0.003, 0.003, 0.003]   # +- dx [m], dy [m], dtheta [rad]
       friction_uncertainty: 0.2  # +- relative error of every fixel friction
+      pusher_friction_uncertainty: 0.0  # +- relative error of the pusher friction
       candidates: 10            # candidates verified with all rollouts
       seed: 0                   # equal seeds give equal verified plans
       threads: 1                # MuJoCo rollout threads: 1 leaves a core to ~/plan

@@ -22,7 +22,7 @@ from seating_planner.geometry import Boundary, cross2, pose_matrix, to_part
 from seating_planner.push_region import ArcLengthTable
 
 #: Candidate sources, in the order they are listed.
-SOURCES = ('region', 'vertex', 'boundary')
+SOURCES = ('region', 'vertex', 'notch', 'boundary')
 
 #: Default boundary samples: ``spacing = perimeter / DEFAULT_SAMPLES``.
 DEFAULT_SAMPLES = 64
@@ -58,8 +58,9 @@ class Candidate:
         Local parameter on that segment (0 at a polygon vertex: the start of
         segment ``i`` is vertex ``i``).
     source : str
-        ``'region'`` (a ranked one-step push), ``'vertex'`` (a polygon vertex)
-        or ``'boundary'`` (an arc-length sample).
+        ``'region'`` (a ranked one-step push), ``'vertex'`` (a convex polygon
+        vertex), ``'notch'`` (a reflex vertex: a tip there touches both edges) or
+        ``'boundary'`` (an arc-length sample).
 
     """
 
@@ -224,6 +225,19 @@ def vertex_directions(boundary: Boundary, pusher_friction: float,
     return out
 
 
+def reflex_vertices(boundary: Boundary) -> List[int]:
+    """Return the polygon's reflex (concave) vertices: where a tip sits in a notch."""
+    n = boundary.n_segments
+    normals = boundary.inward_normal(np.arange(n), np.full(n, 0.5))
+    out = []
+    for i in range(n):
+        before, after = normals[(i - 1) % n], normals[i]
+        turn = math.atan2(float(cross2(before, after)), float(np.dot(before, after)))
+        if turn <= -MIN_TURN:
+            out.append(i)
+    return out
+
+
 def generate_candidates(boundary: Boundary, pose: npt.ArrayLike, pusher_friction: float,
                         seeds: Sequence = (), spacing: Optional[float] = None,
                         n_directions: int = 5) -> Tuple[Candidate, ...]:
@@ -301,6 +315,37 @@ def generate_candidates(boundary: Boundary, pose: npt.ArrayLike, pusher_friction
         for d in _unit_angles(base[j] + offsets):
             out.append(Candidate(points[j], d, int(seg[j]), float(tau[j]), 'boundary'))
     return _deduplicate(out, DEDUP_TOLERANCE * boundary.scale)
+
+
+def spread_order(candidates: Sequence[Candidate]) -> List[Candidate]:
+    """
+    Return the candidates reordered so that any prefix covers the whole boundary.
+
+    The one-step pushes and the vertex pushes keep their places at the front;
+    the boundary samples follow by direction (the inward normal first, then the
+    turned directions in their order), and within a direction by the
+    bit-reversed index of their sample point (0, 32, 16, 48, ... of 64), so that
+    the first k of them are spread evenly along the boundary.
+    """
+    front = [c for c in candidates if c.source != 'boundary']
+    rest = [c for c in candidates if c.source == 'boundary']
+    point_of, rank = {}, []
+    last = None
+    for cand in rest:
+        key = (cand.segment, cand.tau)
+        if key != last:
+            point_of.setdefault(key, len(point_of))
+            within = 0
+        else:
+            within += 1
+        last = key
+        rank.append((within, point_of[key]))
+    bits = max(1, (len(point_of) - 1).bit_length())
+
+    def reversed_bits(k: int) -> int:
+        return int(format(k, f'0{bits}b')[::-1], 2)
+    order = sorted(range(len(rest)), key=lambda i: (rank[i][0], reversed_bits(rank[i][1])))
+    return front + [rest[i] for i in order]
 
 
 def _deduplicate(candidates: List[Candidate], tol: float) -> Tuple[Candidate, ...]:

@@ -166,10 +166,14 @@ def format_summary(result: PlanResult) -> str:
 
 def _verified_lines(result: PlanResult) -> List[str]:
     """Return the verified pushes of ``format_summary``: what to do, and how reliably."""
-    v = result.scenario.verify
-    lines = ['', f'Verified pushes ({result.scenario.execution.mode}; {v.rollouts} rollouts '
-             f'per push, pose +-{_fmt(v.pose_uncertainty)}, friction +-'
-             f'{v.friction_uncertainty:.0%}; best success_lower first):',
+    scenario = result.scenario
+    v = scenario.verify
+    mode = scenario.execution.mode
+    tip = scenario.pusher.tip_for(mode).describe(float(scenario.problem.part.boundary.scale))
+    lines = ['', f'Verified pushes ({mode}, {tip}; {v.rollouts} rollouts '
+             f'per push, pose +-{_fmt(v.pose_uncertainty)}, fixel friction +-'
+             f'{v.friction_uncertainty:.0%}, pusher friction +-'
+             f'{v.pusher_friction_uncertainty:.0%}; best success_lower first):',
              f'  {"#":>2} {"source":<8} {"position":<18} {"direction":<18} {"force [N]":>9} '
              f'{"hold [s]":>8} {"rate":>5} {"lower":>5} {"n":>3}  outcome']
     for k, p in enumerate(result.push_points):
@@ -257,16 +261,22 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     from seating_planner.errors import InvalidInputError
     from seating_planner.multistep import fixel_state
     from seating_planner.verification import describe_failure, simulate_push
-    from seating_planner.verified_plan import push_spec
+    from seating_planner.verified_plan import push_spec, scenario_tip
     part = scenario.problem.part
     mode = scenario.execution.mode
-    tol = scenario.execution.seat_tolerance * float(part.boundary.scale)
+    size = float(part.boundary.scale)
+    tol = scenario.execution.seat_tolerance * size
     spec = push_spec(scenario, push)
-    outcome, poses = simulate_push(part, fixels, spec, mode, tol)
+    tip = scenario_tip(scenario)
+    outcome, poses, tips = simulate_push(part, fixels, spec, mode, tol, tip=tip,
+                                         pusher_friction=scenario.pusher.friction,
+                                         with_tip=True)
     what = (f'hold {spec.magnitude:.4g} N' if mode == 'hold'
             else f'strike {spec.magnitude:.4g} N s')
     print(f'{scenario.name}: push {args.push} ({push.source}) at {_fmt(push.position)} along '
-          f'{_fmt(push.direction)}: {what}')
+          f'{_fmt(push.direction)}: {what}, '
+          f'{scenario.pusher.tip_for(mode).describe(size)}'
+          + ('' if tip is None else f' along the line from {_fmt(tips[0])}'))
     for line in _claim_lines(scenario, push) if push.rollouts else []:
         print(line)
     seated = outcome.kind == 'seated'
@@ -281,9 +291,12 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
         gaps = np.array([fixel_state(part.boundary, poses[k], fixels).gaps for k in picks])
         motion = SimpleNamespace(poses=poses[picks], gaps=gaps, seated=seated)
         times = picks * 1e-3
+        drawn_tip = None if tip is None else SimpleNamespace(
+            shape=tip.shape, size=tip.size, positions=tips[picks],
+            direction=np.asarray(push.direction, dtype=float))
         animate_motion(scenario, fixels, push, motion, args.animate, frames=len(picks),
                        times=times, title=f'{scenario.name}: {mode} push {args.push}, '
-                       f'{"seated" if seated else "not seated"} (MuJoCo)')
+                       f'{"seated" if seated else "not seated"} (MuJoCo)', tip=drawn_tip)
         print(f'  animation written to {args.animate}')
     if args.replay:
         if not push.rollouts:
@@ -307,19 +320,23 @@ def _claim_lines(scenario, push) -> List[str]:
             f'({push.success_rate:.0%}, 95 % lower bound {push.success_lower:.2f}); '
             f'{push.outcome}',
             f'    on the first {push.rollouts} draws of verify.seed {v.seed}: start pose '
-            f'+-{_fmt(v.pose_uncertainty)}, fixel friction +-{v.friction_uncertainty:.0%} '
+            f'+-{_fmt(v.pose_uncertainty)}, fixel friction +-{v.friction_uncertainty:.0%}, '
+            f'pusher friction +-{v.pusher_friction_uncertainty:.0%} '
             f'(draw_perturbations; --replay runs them again)']
 
 
 def _replay(scenario, fixels, spec, n: int, tol: float) -> int:
     """Return how many of the first ``n`` perturbed starts seat ``spec``, one run each."""
     from seating_planner.verification import draw_perturbations, simulate_push
+    from seating_planner.verified_plan import scenario_tip
     part, v = scenario.problem.part, scenario.verify
     draws = draw_perturbations(part, fixels, n, v.pose_uncertainty, v.friction_uncertainty,
-                               v.seed)
+                               v.seed, scenario.pusher.friction, v.pusher_friction_uncertainty)
+    tip = scenario_tip(scenario)
     return sum(simulate_push(part, fixels, spec, scenario.execution.mode, tol,
-                             pose=pose, friction=mu)[0].kind == 'seated'
-               for pose, mu in zip(draws.poses, draws.friction))
+                             pose=pose, friction=mu, tip=tip, pusher_friction=pusher
+                             )[0].kind == 'seated'
+               for pose, mu, pusher in zip(draws.poses, draws.friction, draws.pusher_friction))
 
 
 def main(argv: Optional[List[str]] = None) -> int:

@@ -12,7 +12,7 @@ This module imports :mod:`mujoco` only inside :func:`build_mujoco_model`.
 """
 
 from dataclasses import dataclass
-from typing import Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -35,6 +35,32 @@ SOLREF = '0.002 1'
 SOLIMP = '0.99 0.99 0.001 0.5 2'
 
 
+#: Mass of the tip body, times the part's mass.
+TIP_MASS_RATIO = 0.2
+
+
+@dataclass(frozen=True)
+class TipBody:
+    """
+    The robot's tip in the model: what a push sets on a copy of the model.
+
+    Attributes
+    ----------
+    body, geom : int
+        Body and geom ids.  The body's frame is the line's: x along the push, y across.
+    dof : int
+        The slide along the line (the force acts here; its damping bounds the speed).
+    lateral_dof : int or None
+        The slide across the line (a spring; None: the line is held rigidly).
+
+    """
+
+    body: int
+    geom: int
+    dof: int
+    lateral_dof: Optional[int]
+
+
 @dataclass(frozen=True)
 class PartModel:
     """
@@ -44,17 +70,20 @@ class PartModel:
     ----------
     model : mujoco.MjModel
         Joints ``x``, ``y``, ``theta`` (qpos = the pose relative to the part's
-        pose at build time is *not* used: qpos is the pose itself).
+        pose at build time is *not* used: qpos is the pose itself), then the tip's.
     fixel_geoms : tuple of int
         Geom id of each fixel sphere, in fixel order.
     outline : numpy.ndarray
         ``(n, 2)`` the polygon modelled, part frame.
+    tip : TipBody or None
+        The tip, when the model has one.
 
     """
 
     model: object
     fixel_geoms: Tuple[int, ...]
     outline: np.ndarray
+    tip: Optional[TipBody] = None
 
 
 def outline(boundary) -> np.ndarray:
@@ -68,7 +97,39 @@ def _fmt(values: Sequence[float]) -> str:
     return ' '.join(f'{float(v):.17g}' for v in values)
 
 
-def mjcf(boundary, mass: float, inertia: float, fixels: Sequence[Fixel]
+def tip_xml(shape: str, size: float, part_size: float, mass: float,
+            lateral_stiffness: Optional[float]) -> str:
+    """
+    Return the MJCF of the tip body: a sphere (round) or a thin box (flat) on a slide.
+
+    The body's frame is the push line's (x along the push): a push sets its
+    position and yaw on a copy of the model.  The round tip's centre and the
+    plate's front face are at the frame's origin.  The tip collides with the part
+    and with the fixels; its friction (priority 2) is the one used against both.
+    """
+    half_z = 0.5 * THICKNESS_RTOL * part_size
+    if shape == 'round':
+        geom = f'<geom name="tip" type="sphere" size="{size:.17g}"'
+    else:
+        from seating_planner.tip import PLATE_THICKNESS_RTOL
+        half = 0.5 * PLATE_THICKNESS_RTOL * part_size
+        geom = (f'<geom name="tip" type="box" size="{half:.17g} {0.5 * size:.17g} '
+                f'{half_z:.17g}" pos="{-half:.17g} 0 0"')
+    lateral = '' if lateral_stiffness is None else (
+        f'<joint name="tip_lateral" type="slide" axis="0 1 0" '
+        f'stiffness="{float(lateral_stiffness):.17g}" damping="0" armature="0"/>')
+    tip_mass = TIP_MASS_RATIO * float(mass)
+    inertia = tip_mass * (0.1 * part_size) ** 2
+    return f"""<body name="tip">
+      <joint name="tip" type="slide" axis="1 0 0" damping="0" armature="0"/>
+      {lateral}
+      <inertial pos="0 0 0" mass="{tip_mass:.17g}"
+                diaginertia="{inertia:.17g} {inertia:.17g} {inertia:.17g}"/>
+      {geom} friction="0 0 0" priority="2" contype="1" conaffinity="1"/>
+    </body>"""
+
+
+def mjcf(boundary, mass: float, inertia: float, fixels: Sequence[Fixel], tip: str = ''
          ) -> Tuple[str, np.ndarray]:
     r"""
     Return the MJCF text of the model and the polygon modelled (part frame).
@@ -89,6 +150,8 @@ def mjcf(boundary, mass: float, inertia: float, fixels: Sequence[Fixel]
         [kg], [kg m^2] about the centre of mass.
     fixels : sequence of Fixel
         Fixture frame.
+    tip : str
+        The tip body's MJCF (:func:`tip_xml`), or ``''`` for none.
 
     Returns
     -------
@@ -135,15 +198,26 @@ def mjcf(boundary, mass: float, inertia: float, fixels: Sequence[Fixel]
                 diaginertia="{0.5 * inertia:.17g} {0.5 * inertia:.17g} {float(inertia):.17g}"/>
       {''.join(geoms)}
     </body>
+    {tip}
   </worldbody>
 </mujoco>"""
     return xml, poly
 
 
 def build_mujoco_model(boundary, mass: float, inertia: float,
-                       fixels: Sequence[Fixel]) -> PartModel:
+                       fixels: Sequence[Fixel], tip: Optional[Tuple[str, float]] = None,
+                       lateral_stiffness: Optional[float] = None) -> PartModel:
     """
     Compile the planar model of :func:`mjcf` (imports :mod:`mujoco`).
+
+    Parameters
+    ----------
+    boundary, mass, inertia, fixels
+        As for :func:`mjcf`.
+    tip : (str, float) or None
+        ``(shape, radius or width)`` of a tip body (:func:`tip_xml`); None: no tip.
+    lateral_stiffness : float or None
+        [N/m] of the tip across its line (None: rigid).
 
     Returns
     -------
@@ -151,11 +225,22 @@ def build_mujoco_model(boundary, mass: float, inertia: float,
 
     """
     import mujoco
-    xml, poly = mjcf(boundary, mass, inertia, fixels)
+    body = '' if tip is None else tip_xml(tip[0], tip[1], float(boundary.scale), mass,
+                                          lateral_stiffness)
+    xml, poly = mjcf(boundary, mass, inertia, fixels, body)
     model = mujoco.MjModel.from_xml_string(xml)
     geoms = tuple(int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f'fixel{k}'))
                   for k in range(len(fixels)))
-    return PartModel(model=model, fixel_geoms=geoms, outline=poly)
+    tip_body = None
+    if tip is not None:
+        def find(kind, name):
+            return int(mujoco.mj_name2id(model, kind, name))
+        lateral = find(mujoco.mjtObj.mjOBJ_JOINT, 'tip_lateral')
+        tip_body = TipBody(
+            body=find(mujoco.mjtObj.mjOBJ_BODY, 'tip'), geom=find(mujoco.mjtObj.mjOBJ_GEOM, 'tip'),
+            dof=int(model.jnt_dofadr[find(mujoco.mjtObj.mjOBJ_JOINT, 'tip')]),
+            lateral_dof=None if lateral < 0 else int(model.jnt_dofadr[lateral]))
+    return PartModel(model=model, fixel_geoms=geoms, outline=poly, tip=tip_body)
 
 
 def outline_gaps(poly: np.ndarray, pose: Sequence[float], positions: np.ndarray,

@@ -148,7 +148,8 @@ class Planner:
         """
         start = time.perf_counter()
         check_limits(scenario)
-        budget = scenario.push_region.time_budget
+        budget = scenario.verify.time_budget if scenario.verify.rollouts > 0 else \
+            scenario.push_region.time_budget
         deadline = None if budget is None else start + budget
         reached = False
         problem = scenario.problem

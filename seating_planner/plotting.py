@@ -69,6 +69,7 @@ def _draw_part(ax, result: PlanResult) -> None:
                 ha='center', va='center',
                 bbox={'boxstyle': 'round,pad=0.15', 'fc': 'white', 'ec': 'none', 'alpha': 0.8})
         placed.append(label)
+    _draw_tip_lines(ax, result, placed)
     for k, push in enumerate(result.push_points):
         # Alternate two arrow lengths so that neighbouring numbers do not overlap.
         length = (1.5 if k % 2 == 0 else 2.4) * size
@@ -232,8 +233,49 @@ def plot_plan(result: PlanResult, path: Union[str, Path]) -> Path:
     return path
 
 
+def _tip_artist(ax, shape: str, size: float, direction: np.ndarray, colour: str = 'purple',
+                label: Optional[str] = None):
+    """Return an artist for the tip (a circle, or the plate's face) and its mover."""
+    if shape == 'round':
+        from matplotlib.patches import Circle
+        patch = Circle((0.0, 0.0), size, fc='none', ec=colour, lw=1.5, label=label)
+        ax.add_patch(patch)
+
+        def move(position):
+            patch.center = tuple(position)
+        return patch, move
+    across = 0.5 * size * np.array([-direction[1], direction[0]])
+    (plate,) = ax.plot([], [], color=colour, lw=3, solid_capstyle='butt', label=label)
+
+    def move_plate(position):
+        ends = np.array([position - across, position + across])
+        plate.set_data(ends[:, 0], ends[:, 1])
+    return plate, move_plate
+
+
+def _draw_tip_lines(ax, result: PlanResult, placed: list) -> None:
+    """Draw the robot's tip at its start and its line, for the best verified pushes."""
+    if not result.verified or result.scenario.problem.part.boundary is None:
+        return
+    from seating_planner.verified_plan import push_line, scenario_tip
+    tip = scenario_tip(result.scenario)
+    if tip is None:
+        return
+    drawn = False
+    for push in [p for p in result.push_points if p.rollouts][:LABELLED_PUSHES]:
+        line = push_line(result.scenario, push)
+        ends = np.array([line.start, np.asarray(push.position)])
+        ax.plot(*ends.T, color='purple', ls=':', lw=1,
+                label=None if drawn else f'push line, tip ({tip.shape}) at its start')
+        _, move = _tip_artist(ax, tip.shape, tip.size, line.direction)
+        move(line.start)
+        placed.append(line.start)
+        drawn = True
+
+
 def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
-                   frames: int = 60, times=None, title: Optional[str] = None) -> Path:
+                   frames: int = 60, times=None, title: Optional[str] = None,
+                   tip=None) -> Path:
     """
     Write the time-resolved motion of a push as an animated GIF.
 
@@ -255,6 +297,10 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
         Time [s] of each pose (labels in seconds instead of fractions of h).
     title : str, optional
         Replaces the default title.
+    tip : object, optional
+        The robot's tip, drawn at each frame: ``shape`` (``'round'`` or ``'flat'``),
+        ``size`` (radius or width [m]), ``positions`` (one per frame, fixture frame)
+        and ``direction`` (its line, fixed in the fixture frame, is drawn dotted).
 
     Returns
     -------
@@ -277,9 +323,16 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
         for fixel in fixels:
             ax.plot(*fixel.position, 'b^', ms=8)
         (line,) = ax.plot([], [], color='k', lw=1.5, label='part')
-        arrow_start = np.asarray(push.position) - 0.3 * np.asarray(push.direction)
-        ax.annotate('', xy=push.position, xytext=arrow_start,
-                    arrowprops={'arrowstyle': '-|>', 'color': 'purple', 'lw': 1.5})
+        move_tip = None
+        if tip is None:
+            arrow_start = np.asarray(push.position) - 0.3 * np.asarray(push.direction)
+            ax.annotate('', xy=push.position, xytext=arrow_start,
+                        arrowprops={'arrowstyle': '-|>', 'color': 'purple', 'lw': 1.5})
+        else:
+            ends = np.array([tip.positions[0], np.asarray(push.position)
+                             + 0.5 * float(np.ptp(outline, axis=0).max()) * tip.direction])
+            ax.plot(*ends.T, color='purple', ls=':', lw=1, label='push line')
+            _, move_tip = _tip_artist(ax, tip.shape, tip.size, tip.direction, label='tip')
         text = ax.text(0.02, 0.95, '', transform=ax.transAxes, fontsize=8, va='top')
         pad = 0.2 * float(np.ptp(outline, axis=0).max())
         lo, hi = outline.min(axis=0) - pad, outline.max(axis=0) + pad
@@ -298,6 +351,8 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
             gaps = ', '.join(f'{g:.4f}' for g in motion.gaps[idx])
             when = f'{idx / n:.2f} h' if times is None else f'{times[idx]:.3f} s'
             text.set_text(f't = {when}\ngaps [m]: {gaps}')
+            if move_tip is not None:
+                move_tip(tip.positions[k])
             return line, text
 
         anim = FuncAnimation(fig, draw, frames=len(picks), blit=False)

@@ -25,6 +25,7 @@ from seating_planner.scenario import (
     check_fixels, check_magnitude, EXECUTION_MODES, ExecutionConfig, INERTIA_RANGE, MASS_RANGE,
     MAX_FRICTION, MAX_ROLLOUTS, MAX_THREADS, MAX_VERIFY_CANDIDATES, PusherConfig,
     PushRegionConfig, Scenario, TIME_STEP_RANGE, VerifyConfig)
+from seating_planner.tip import TIP_SHAPES, TipConfig
 import yaml
 
 #: The node's default name (and the key of its params file).
@@ -80,6 +81,22 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
     ('pusher.friction', 0.0, ParameterType.PARAMETER_DOUBLE,
      'Coulomb friction between the pusher and the part [-].',
      _range(0.0, MAX_FRICTION)),
+    ('pusher.tip.shape', '', ParameterType.PARAMETER_STRING,
+     "The robot's tip in verified plans: 'round' (a disc of pusher.tip.radius), 'flat' (a "
+     "plate of pusher.tip.width, its face normal to the push), or 'applied_force' (a "
+     "force fixed to a point of the part, for comparison); '': round for held pushes, "
+     'applied_force for strikes.',
+     {'additional_constraints': "one of '', " + ', '.join(repr(t) for t in TIP_SHAPES)}),
+    ('pusher.tip.radius', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Radius of a round tip [m]; 0: 1 % of the part size.', _range(0.0, 1e3)),
+    ('pusher.tip.width', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Width of a flat tip across its line [m]; 0: 25 % of the part size.', _range(0.0, 1e3)),
+    ('pusher.approach_speed', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Speed limit of the tip along its line [m/s]; 0: a quarter of the part size per second.',
+     _range(0.0, 1e6)),
+    ('pusher.lateral_stiffness', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Stiffness of the robot across the push line [N/m] (a compliant robot); 0: the line '
+     'is held rigidly.', _range(0.0, 1e12)),
     ('push_region.resolution', 0.01, ParameterType.PARAMETER_DOUBLE,
      'Boundary pieces shorter than this arc length are not split further [m], at least '
      f'{MIN_RESOLUTION:g}.', _range(MIN_RESOLUTION, 1e6)),
@@ -120,6 +137,9 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      'dtheta [rad].', {'additional_constraints': '3 finite values >= 0 (dtheta at most 1)'}),
     ('verify.friction_uncertainty', 0.2, ParameterType.PARAMETER_DOUBLE,
      'Relative error of every fixel friction sampled in the rollouts, +- uniform [-].',
+     _range(0.0, 1.0)),
+    ('verify.pusher_friction_uncertainty', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Relative error of the pusher friction sampled in the rollouts, +- uniform [-].',
      _range(0.0, 1.0)),
     ('verify.candidates', 10, ParameterType.PARAMETER_INTEGER,
      'Candidate pushes verified with all verify.rollouts (the others are screened with a few).',
@@ -242,7 +262,7 @@ class NodeConfig:
         time_step = as_scalar(values['time_step'], 'time_step', minimum=0.0, strict=True)
         default_friction = as_scalar(values['default_fixel_friction'], 'default_fixel_friction',
                                      minimum=0.0)
-        pusher = PusherConfig(friction=values['pusher.friction'])
+        pusher = _pusher(values)
         frame = values['fixture_frame']
         if not isinstance(frame, str) or not frame:
             raise InvalidInputError('must be a non-empty frame name', field='fixture_frame')
@@ -266,7 +286,9 @@ class NodeConfig:
                                 friction_uncertainty=values['verify.friction_uncertainty'],
                                 candidates=values['verify.candidates'],
                                 seed=values['verify.seed'],
-                                threads=values['verify.threads']),
+                                threads=values['verify.threads'],
+                                pusher_friction_uncertainty=values[
+                                    'verify.pusher_friction_uncertainty']),
             verify_time_budget=values['verify.time_budget'])
 
     def scenario(self, pose, fixels, max_push_points: int = 0,
@@ -291,7 +313,24 @@ class NodeConfig:
         region = replace(region, time_budget=self.verify_time_budget)
         return Scenario(problem=problem, pusher=self.pusher, push_region=region,
                         fixels=tuple(fixels), name=NODE_NAME, execution=self.execution,
-                        verify=self.verify)
+                        verify=replace(self.verify, time_budget=self.verify_time_budget))
+
+
+def _pusher(values: Dict[str, Any]) -> PusherConfig:
+    """Return the pusher of the parameters (a zero size, speed or stiffness: the default)."""
+    shape = values['pusher.tip.shape']
+    if not isinstance(shape, str):
+        raise InvalidInputError(f'must be a string, got {shape!r}', field='pusher.tip.shape')
+    tip = None
+    if shape.strip():
+        shape = shape.strip()
+        radius = values['pusher.tip.radius'] or None
+        width = values['pusher.tip.width'] or None
+        tip = TipConfig(shape=shape, radius=radius if shape == 'round' else None,
+                        width=width if shape == 'flat' else None)
+    return PusherConfig(friction=values['pusher.friction'], tip=tip,
+                        approach_speed=values['pusher.approach_speed'] or None,
+                        lateral_stiffness=values['pusher.lateral_stiffness'] or None)
 
 
 #: Goal fields of PlanVerifiedPushes that override a parameter when set (non-zero, non-empty).
@@ -305,6 +344,10 @@ GOAL_PARAMETERS = (
     ('friction_uncertainty', 'verify.friction_uncertainty'),
     ('candidates', 'verify.candidates'),
     ('seed', 'verify.seed'),
+    ('tip_shape', 'pusher.tip.shape'),
+    ('tip_radius', 'pusher.tip.radius'),
+    ('tip_width', 'pusher.tip.width'),
+    ('pusher_friction_uncertainty', 'verify.pusher_friction_uncertainty'),
 )
 
 
@@ -338,7 +381,7 @@ def goal_config(values: Dict[str, Any], goal) -> NodeConfig:
             items = [float(v) for v in raw]
             if not items:
                 continue
-            size = 1 if goal_field == 'friction_uncertainty' else 3
+            size = 3 if goal_field == 'pose_uncertainty' else 1
             if len(items) != size:
                 raise InvalidInputError(
                     f'expected {size} value{"s" if size > 1 else ""} (or none for the '

@@ -15,6 +15,7 @@ from typing import Any, Mapping, Optional, Tuple, Union
 import numpy as np
 from seating_planner.errors import GeometryError, InvalidInputError, ScenarioError
 from seating_planner.model import Contact, Fixel, Part, Problem, problem_from_fixels
+from seating_planner.tip import TipConfig
 # Limits and checks live in seating_planner.validation; re-exported here for the
 # importers of seating_planner.scenario (planner, ros_params, tests).
 from seating_planner.validation import (  # noqa: F401
@@ -28,12 +29,13 @@ PART_KEYS = {'kind', 'mass', 'inertia', 'velocity', 'pose', 'boundary'}
 BOUNDARY_KEYS = {'kind', 'points'}
 CONTACT_KEYS = {'point', 'normal', 'gap', 'friction'}
 FIXEL_KEYS = {'position', 'normal', 'friction'}
-PUSHER_KEYS = {'friction'}
+PUSHER_KEYS = {'friction', 'tip', 'approach_speed', 'lateral_stiffness'}
+TIP_KEYS = {'shape', 'radius', 'width'}
 REGION_KEYS = {'resolution', 'max_push_points', 'require_stability', 'check_certainty',
                'simulate_substeps', 'time_budget'}
 EXECUTION_KEYS = {'mode', 'seat_tolerance'}
-VERIFY_KEYS = {'rollouts', 'pose_uncertainty', 'friction_uncertainty', 'candidates', 'seed',
-               'threads'}
+VERIFY_KEYS = {'rollouts', 'pose_uncertainty', 'friction_uncertainty',
+               'pusher_friction_uncertainty', 'candidates', 'seed', 'threads', 'time_budget'}
 #: Execution models of a push (see :class:`ExecutionConfig`).
 EXECUTION_MODES = ('hold', 'strike')
 #: Most rollouts per push accepted by ``verify.rollouts``.
@@ -45,17 +47,73 @@ MAX_THREADS = 64
 
 #: Default planning time budget of :class:`PushRegionConfig` [s].
 DEFAULT_TIME_BUDGET = 2.0
+#: Default time budget of a verified plan [s] (:class:`VerifyConfig`): the shipped
+#: verified scenarios take well under a minute each on a 2-core machine.
+DEFAULT_VERIFY_BUDGET = 300.0
 
 
 @dataclass(frozen=True)
 class PusherConfig:
-    """The pushing finger: Coulomb friction between finger and part (>= 0)."""
+    """
+    The robot's pushing tool (section ``pusher:``).
+
+    Parameters
+    ----------
+    friction : float
+        Coulomb friction between the tip and the part (>= 0).
+    tip : TipConfig or None
+        The tip's shape (:class:`seating_planner.tip.TipConfig`); None: the default,
+        a round tip of radius 1 % of the part size for held pushes (strikes are
+        modelled as an impulse on the part, ``applied_force``).
+    approach_speed : float or None
+        Speed limit of the tip along its line [m/s] (the force controller's damping is
+        ``force / approach_speed``); None: a quarter of the part size per second.
+    lateral_stiffness : float or None
+        Stiffness of the robot across the line [N/m] (a compliant robot); None: the
+        line is held rigidly.
+
+    """
 
     friction: float = 0.0
+    tip: Optional[TipConfig] = None
+    approach_speed: Optional[float] = None
+    lateral_stiffness: Optional[float] = None
 
     def __post_init__(self) -> None:
         """Validate the fields."""
         object.__setattr__(self, 'friction', as_friction(self.friction, 'pusher.friction'))
+        tip = self.tip
+        if isinstance(tip, Mapping):
+            tip = TipConfig(**_check_keys(tip, TIP_KEYS, 'pusher.tip'))
+        elif tip is not None and not isinstance(tip, TipConfig):
+            raise InvalidInputError(f'expected a mapping with shape, got {tip!r}',
+                                    field='pusher.tip')
+        object.__setattr__(self, 'tip', tip)
+        for name in ('approach_speed', 'lateral_stiffness'):
+            value = getattr(self, name)
+            if value is not None:
+                value = as_scalar(value, f'pusher.{name}', minimum=0.0, strict=True)
+                check_range(value, f'pusher.{name}', 0.0, MAX_MAGNITUDE)
+                object.__setattr__(self, name, value)
+
+    def tip_for(self, mode: str) -> TipConfig:
+        """
+        Return the tip a push of this execution mode uses (the default resolved).
+
+        Raises
+        ------
+        InvalidInputError
+            A strike with a tip of a body (``pusher.tip.shape``): a strike is modelled as
+            an impulse on the part only.
+
+        """
+        if self.tip is None:
+            return TipConfig('round') if mode == 'hold' else TipConfig('applied_force')
+        if mode == 'strike' and self.tip.physical:
+            raise InvalidInputError('a strike is modelled as an impulse on the part: give '
+                                    'applied_force, or execution.mode hold',
+                                    field='pusher.tip.shape')
+        return self.tip
 
 
 @dataclass(frozen=True)
@@ -157,6 +215,8 @@ class VerifyConfig:
         +- uniform start-pose error (dx [m], dy [m], dtheta [rad]), each >= 0.
     friction_uncertainty : float
         +- relative uniform error of every fixel's friction, from 0 to 1.
+    pusher_friction_uncertainty : float
+        +- relative uniform error of the pusher's friction, from 0 to 1.
     candidates : int
         Candidates verified with all N rollouts (the others are screened with a few).
     seed : int
@@ -164,6 +224,9 @@ class VerifyConfig:
     threads : int
         Threads of the batched MuJoCo rollouts (1 to :data:`MAX_THREADS`); the
         results do not depend on it.
+    time_budget : float or None
+        Time budget of the whole verified plan, planning and verification [s] (it
+        replaces ``push_region.time_budget`` when ``rollouts > 0``; None: unlimited).
 
     """
 
@@ -173,6 +236,8 @@ class VerifyConfig:
     candidates: int = 10
     seed: int = 0
     threads: int = 2
+    pusher_friction_uncertainty: float = 0.0
+    time_budget: Optional[float] = DEFAULT_VERIFY_BUDGET
 
     def __post_init__(self) -> None:
         """Validate the fields."""
@@ -193,10 +258,13 @@ class VerifyConfig:
         check_range(max(pose[:2]), 'verify.pose_uncertainty', 0.0, MAX_MAGNITUDE)
         check_range(pose[2], 'verify.pose_uncertainty[2]', 0.0, 1.0)
         object.__setattr__(self, 'pose_uncertainty', pose)
-        friction = as_scalar(self.friction_uncertainty, 'verify.friction_uncertainty',
-                             minimum=0.0)
-        check_range(friction, 'verify.friction_uncertainty', 0.0, 1.0)
-        object.__setattr__(self, 'friction_uncertainty', friction)
+        for name in ('friction_uncertainty', 'pusher_friction_uncertainty'):
+            friction = as_scalar(getattr(self, name), f'verify.{name}', minimum=0.0)
+            check_range(friction, f'verify.{name}', 0.0, 1.0)
+            object.__setattr__(self, name, friction)
+        if self.time_budget is not None:
+            object.__setattr__(self, 'time_budget', as_scalar(
+                self.time_budget, 'verify.time_budget', minimum=0.0, strict=True))
 
 
 @dataclass(frozen=True)
@@ -356,6 +424,7 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
     if verify.rollouts > 0 and (part.boundary is None or part.kind != 'body'):
         raise ScenarioError('verification needs a body part with a boundary',
                             field='verify.rollouts')
+    pusher.tip_for(execution.mode)      # a strike with a tip of a body is refused here
     label = data.get('name', name)
     scenario = Scenario(problem=problem, pusher=pusher, push_region=region, fixels=fixels,
                         name=str(label), execution=execution, verify=verify)

@@ -22,6 +22,7 @@ import numpy as np
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import cross2, to_part
 from seating_planner.model import Fixel, Part
+from seating_planner.tip import Line, plan_line, TipExecution
 
 #: Time scale of a held push [s]: the force is ``m * size / HOLD_TIME_SCALE**2``, which
 #: moves a free part by half its size in one time scale (a held push from rest is
@@ -56,6 +57,9 @@ REFINE_TOP = 3
 #: fresh draws (2 N in all), so that the top push is chosen, and its rate claimed,
 #: on more than the N rollouts it may have been lucky on.
 CONFIRM_TOP = 4
+#: Top-up: rounds in which pushes ranked among the ``keep`` best with only their screening
+#: rollouts get the rest of their N.
+TOP_UP_ROUNDS = 3
 #: Directions within this [rad] count as the same in the neighbourhood tie-break.
 POOL_ANGLE = 0.05
 #: Redraws allowed per perturbed start before giving up.
@@ -130,6 +134,9 @@ class RolloutOutcome:
     draw : int
         Index of the perturbed start it ran from (:func:`draw_perturbations`; -1: a
         start given by the caller).
+    tip : numpy.ndarray or None
+        ``(2,)`` final position of the tip (its centre, or the plate's front face),
+        fixture frame; None for an applied force.
 
     """
 
@@ -138,12 +145,13 @@ class RolloutOutcome:
     gaps: np.ndarray
     pose: np.ndarray
     draw: int = -1
+    tip: Optional[np.ndarray] = None
 
 
 @dataclass(frozen=True)
 class Perturbations:
     """
-    The perturbed starts: poses ``(n, 3)`` and fixel friction coefficients ``(n, k)``.
+    The perturbed starts: poses ``(n, 3)``, fixel friction ``(n, k)``, pusher friction ``(n,)``.
 
     Row j is the same for every candidate (common random numbers: candidates
     are compared on the same draws).
@@ -151,6 +159,7 @@ class Perturbations:
 
     poses: np.ndarray
     friction: np.ndarray
+    pusher_friction: np.ndarray
 
 
 @dataclass
@@ -197,17 +206,20 @@ def hold_force(part: Part) -> float:
 
 def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
                        pose_uncertainty: Sequence[float], friction_uncertainty: float,
-                       seed: int) -> Perturbations:
+                       seed: int, pusher_friction: float = 0.0,
+                       pusher_uncertainty: float = 0.0) -> Perturbations:
     r"""
     Draw n perturbed starts: pose :math:`q_0 + U(\pm u)`, friction :math:`\mu_i (1 + U(\pm f))`.
 
+    The pusher's friction is perturbed the same way by ``pusher_uncertainty``.
     The uniform draws are a scrambled Sobol sequence in the ``3 + k``
-    dimensions (randomised quasi-Monte Carlo: each draw is uniform, and a
-    seat rate estimated from them varies less between seeds than from
-    independent draws, so that choosing the best of many pushes on the same
-    draws overfits them less).  A pose that puts a fixel inside the part is
-    skipped for the next point of the sequence (at most :data:`MAX_REDRAWS`
-    points per start).  Deterministic for a seed.
+    dimensions (``3 + k + 1`` with a pusher uncertainty; randomised
+    quasi-Monte Carlo: each draw is uniform, and a seat rate estimated from
+    them varies less between seeds than from independent draws, so that
+    choosing the best of many pushes on the same draws overfits them less).
+    A pose that puts a fixel inside the part is skipped for the next point of
+    the sequence (at most :data:`MAX_REDRAWS` points per start).
+    Deterministic for a seed.
 
     Raises
     ------
@@ -220,7 +232,9 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
     base = np.asarray(part.pose, dtype=float)
     positions = np.array([f.position for f in fixels], dtype=float)
     mu = np.array([f.friction for f in fixels], dtype=float)
-    sampler = qmc.Sobol(d=3 + len(fixels), scramble=True, seed=np.random.default_rng(seed))
+    extra = 1 if pusher_uncertainty > 0.0 else 0
+    dims = 3 + len(fixels) + extra
+    sampler = qmc.Sobol(d=dims, scramble=True, seed=np.random.default_rng(seed))
     block = 1 << max(1, int(math.ceil(math.log2(max(n, 2)))))
     accepted: List[np.ndarray] = []
     tried = 0
@@ -236,10 +250,14 @@ def draw_perturbations(part: Part, fixels: Sequence[Fixel], n: int,
                 if len(accepted) == n:
                     break
         tried += block
-    draws = np.array(accepted).reshape(n, 3 + len(fixels))
+    draws = np.array(accepted).reshape(n, dims)
     poses = base + draws[:, :3] * u
-    scale = 1.0 + draws[:, 3:] * float(friction_uncertainty)
-    return Perturbations(poses=poses, friction=np.maximum(mu * scale, 0.0))
+    scale = 1.0 + draws[:, 3:3 + len(fixels)] * float(friction_uncertainty)
+    pusher = np.full(n, float(pusher_friction))
+    if extra:
+        pusher = np.maximum(pusher * (1.0 + draws[:, -1] * float(pusher_uncertainty)), 0.0)
+    return Perturbations(poses=poses, friction=np.maximum(mu * scale, 0.0),
+                         pusher_friction=pusher)
 
 
 def _rotation(theta: float) -> np.ndarray:
@@ -275,11 +293,15 @@ class RolloutEngine:
         Gaps up to this [m] count as seated.
     nthread : int
         Threads of :mod:`mujoco.rollout`.
+    tip : TipExecution or None
+        The robot's tip (:mod:`seating_planner.tip`): each push moves it along its line,
+        planned at the part's start pose and fixed in the fixture frame, from clear of the
+        part; None: the push is a force fixed to a point of the part (:func:`push_wrench`).
 
     """
 
     def __init__(self, part: Part, fixels: Sequence[Fixel], mode: str, seat_tolerance: float,
-                 nthread: int = 2) -> None:
+                 nthread: int = 2, tip: Optional[TipExecution] = None) -> None:
         """Compile the model and start the thread pool."""
         import mujoco
         from mujoco import rollout
@@ -290,12 +312,18 @@ class RolloutEngine:
         self.mode = mode
         self.tol = float(seat_tolerance)
         self.size = float(part.boundary.scale)
-        self.built = build_mujoco_model(part.boundary, part.mass, part.inertia, self.fixels)
+        self.tip = tip
+        self.built = build_mujoco_model(
+            part.boundary, part.mass, part.inertia, self.fixels,
+            tip=None if tip is None else (tip.shape, tip.size),
+            lateral_stiffness=None if tip is None else tip.lateral_stiffness)
         self.model = self.built.model
+        self.nq, self.nv = int(self.model.nq), int(self.model.nv)
         self.nthread = max(1, int(nthread))
         self._datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
         self._pool = rollout.Rollout(nthread=self.nthread)
         self._models: dict = {}
+        self._lines: dict = {}
         self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.nstate = int(mujoco.mj_stateSize(self.model, self._spec))
         self.v_rest = REST_RTOL * self.size / HOLD_TIME_SCALE
@@ -316,15 +344,48 @@ class RolloutEngine:
         """Stop the thread pool."""
         self.close()
 
-    def model_for(self, key: int, friction: np.ndarray):
-        """Return (and keep) a copy of the model with the fixels' friction set."""
-        model = self._models.get(key)
-        if model is None:
-            import copy
-            model = copy.copy(self.model)
-            for geom, mu in zip(self.built.fixel_geoms, friction):
-                model.geom_friction[geom, 0] = mu
-            self._models[key] = model
+    def line(self, spec: PushSpec) -> Line:
+        """Return the tip's line of ``spec``: planned at the part's start pose, fixture frame."""
+        key = (spec.point.tobytes(), spec.direction.tobytes())
+        line = self._lines.get(key)
+        if line is None:
+            pose = np.asarray(self.part.pose, dtype=float)
+            rot = _rotation(float(pose[2]))
+            outline = self.built.outline @ rot.T + pose[:2]
+            line = plan_line(self.tip, self.size, rot @ spec.point + pose[:2],
+                             rot @ spec.direction, outline, self.fixels)
+            self._lines[key] = line
+        return line
+
+    def model_for(self, key: int, friction: np.ndarray, spec: Optional[PushSpec] = None,
+                  pusher_friction: float = 0.0):
+        """
+        Return a copy of the model with the fixels' friction set (kept per draw ``key``).
+
+        With a tip, the copy also carries the push: the tip's line, its damping (the
+        approach speed limit) and the pusher's friction (a new copy per push and draw).
+        """
+        if self.tip is None:
+            model = self._models.get(key)
+            if model is None:
+                model = self._copy(friction)
+                self._models[key] = model
+            return model
+        model = self._copy(friction)
+        body = self.built.tip
+        line = self.line(spec)
+        angle = math.atan2(float(line.direction[1]), float(line.direction[0]))
+        model.body_pos[body.body] = (line.start[0], line.start[1], 0.0)
+        model.body_quat[body.body] = (math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle))
+        model.dof_damping[body.dof] = spec.magnitude / self.tip.approach_speed
+        model.geom_friction[body.geom, 0] = pusher_friction
+        return model
+
+    def _copy(self, friction: np.ndarray):
+        import copy
+        model = copy.copy(self.model)
+        for geom, mu in zip(self.built.fixel_geoms, friction):
+            model.geom_friction[geom, 0] = mu
         return model
 
     def initial(self, spec: PushSpec, pose: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
@@ -332,15 +393,22 @@ class RolloutEngine:
         state = np.zeros(self.nstate)
         state[1:4] = pose
         velocity = np.asarray(self.part.velocity, dtype=float)
+        vel = 1 + self.nq
+        control = np.zeros(self.nv)
+        if self.tip is not None:
+            state[vel:vel + 3] = velocity
+            control[self.built.tip.dof] = spec.magnitude
+            return state, control
         wrench = push_wrench(spec, pose)
         if self.mode == 'strike':
             mass = np.array([self.part.mass, self.part.mass, self.part.inertia])
-            state[4:7] = velocity + wrench / mass
-            return state, np.zeros(3)
-        state[4:7] = velocity
-        return state, wrench
+            state[vel:vel + 3] = velocity + wrench / mass
+            return state, control
+        state[vel:vel + 3] = velocity
+        control[:3] = wrench
+        return state, control
 
-    def run(self, jobs: Sequence[Tuple[PushSpec, int, np.ndarray, np.ndarray]],
+    def run(self, jobs: Sequence[tuple],
             should_continue: Callable[[int], bool] = lambda done: True,
             record: bool = False) -> Tuple[List[Optional[RolloutOutcome]], list]:
         """
@@ -348,13 +416,13 @@ class RolloutEngine:
 
         Parameters
         ----------
-        jobs : sequence of (PushSpec, key, pose, friction)
-            ``key`` names the friction draw (its model copy is reused).
+        jobs : sequence of (PushSpec, key, pose, friction[, pusher_friction])
+            ``key`` names the friction draw (its model copy is reused without a tip).
         should_continue : callable
             Called after every chunk with the number of rollouts finished so far;
             False stops the batch (unfinished rollouts give None).
         record : bool
-            Also return every rollout's poses, one per step.
+            Also return every rollout's states' ``qpos``, one per step.
 
         Returns
         -------
@@ -364,14 +432,18 @@ class RolloutEngine:
         mujoco = self._mujoco
         n = len(jobs)
         states = np.zeros((n, self.nstate))
-        controls = np.zeros((n, 1, 3))
-        models = []
-        for i, (spec, key, pose, friction) in enumerate(jobs):
+        controls = np.zeros((n, 1, self.nv))
+        models, lines = [], []
+        for i, job in enumerate(jobs):
+            spec, key, pose, friction = job[:4]
+            pusher = float(job[4]) if len(job) > 4 else 0.0
             states[i], controls[i, 0] = self.initial(spec, pose)
-            models.append(self.model_for(key, friction))
+            models.append(self.model_for(key, friction, spec, pusher))
+            lines.append(self.line(spec) if self.tip is not None else None)
         start = states[:, 1:4].copy()
         outcomes: List[Optional[RolloutOutcome]] = [None] * n
-        paths = [[states[i, 1:4].copy()] for i in range(n)] if record else []
+        qpos = slice(1, 1 + self.nq)
+        paths = [[states[i, qpos].copy()] for i in range(n)] if record else []
         active = np.arange(n)
         steps = 0
         max_steps = int(round(MAX_TIME / self.model.opt.timestep))
@@ -387,9 +459,10 @@ class RolloutEngine:
             for row, i in enumerate(active):
                 traj = out[row]
                 if record:
-                    paths[i].append(traj[:, 1:4].copy())
+                    paths[i].append(traj[:, qpos].copy())
                 states[i] = traj[-1]
-                result = self._classify(traj, start[i], steps * dt, steps >= max_steps, dt)
+                result = self._classify(traj, start[i], steps * dt, steps >= max_steps, dt,
+                                        lines[i])
                 if result is None:
                     still.append(i)
                 else:
@@ -402,31 +475,50 @@ class RolloutEngine:
             paths = [np.vstack(p) for p in paths]
         return outcomes, paths
 
+    def tip_position(self, line: Line, qpos: np.ndarray) -> np.ndarray:
+        """Return the tip's position(s), fixture frame, from ``qpos`` rows ``(..., nq)``."""
+        body = self.built.tip
+        qpos = np.asarray(qpos, dtype=float)
+        along = qpos[..., 3]
+        out = line.start + along[..., None] * line.direction
+        if body.lateral_dof is not None:
+            across = np.array([-line.direction[1], line.direction[0]])
+            out = out + qpos[..., 4][..., None] * across
+        return out
+
     def _speed(self, traj: np.ndarray) -> np.ndarray:
-        vel = traj[:, 4:7]
+        vel = traj[:, 1 + self.nq:1 + self.nq + 3]
         return np.hypot(vel[:, 0], vel[:, 1]) + np.abs(vel[:, 2]) * self.size
 
     def _classify(self, traj: np.ndarray, start: np.ndarray, t_end: float, last: bool,
-                  dt: float) -> Optional[RolloutOutcome]:
+                  dt: float, line: Optional[Line] = None) -> Optional[RolloutOutcome]:
         pose = traj[-1, 1:4]
+        tip = None if line is None else self.tip_position(line, traj[-1, 1:1 + self.nq])
         far = float(np.hypot(*pose[:2])) > LEAVE_FACTOR * float(np.hypot(*start[:2])) + \
             LEAVE_RTOL * self.size
         if far or abs(pose[2]) > LEAVE_FACTOR * abs(start[2]) + LEAVE_ANGLE:
-            return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy())
+            return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy(),
+                                  tip=tip)
         speed = self._speed(traj)
+        if line is not None:
+            # the part is at rest once the tip is too, or has gone past it (slipped off)
+            tip_speed = np.abs(traj[:, 1 + self.nq + self.built.tip.dof])
+            passed = traj[-1, 4] > line.contact + 2.0 * self.size
+            if not passed:
+                speed = np.maximum(speed, tip_speed)
         resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))
         if not resting and not last:
             return None
         gaps = self.gaps(pose)
         if not resting:
-            return RolloutOutcome('moving', t_end, gaps, pose.copy())
+            return RolloutOutcome('moving', t_end, gaps, pose.copy(), tip=tip)
         fast = np.nonzero(speed >= self.v_rest)[0]
         t_rest = t_end - dt * (len(speed) - (fast[-1] + 1 if len(fast) else 0))
         if np.all(np.isfinite(gaps)) and np.all(gaps <= self.tol):
-            return RolloutOutcome('seated', t_rest, gaps, pose.copy())
+            return RolloutOutcome('seated', t_rest, gaps, pose.copy(), tip=tip)
         if not np.any(np.isfinite(gaps) & (gaps <= self.tol)):
-            return RolloutOutcome('left', t_rest, gaps, pose.copy())
-        return RolloutOutcome('jammed', t_rest, gaps, pose.copy())
+            return RolloutOutcome('left', t_rest, gaps, pose.copy(), tip=tip)
+        return RolloutOutcome('jammed', t_rest, gaps, pose.copy(), tip=tip)
 
 
 def describe_failure(outcomes: Sequence[RolloutOutcome], tol: float) -> str:
@@ -520,19 +612,24 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
                   deadline: Optional[float] = None,
                   neighbours: Optional[Callable[[PushTrial, int],
                                                 Sequence[Union[PushSpec, PushTrial]]]] = None,
-                  pool_radius: float = 0.0, threads: int = 2) -> VerificationRun:
+                  pool_radius: float = 0.0, threads: int = 2,
+                  tip: Optional[TipExecution] = None, pusher_friction: float = 0.0,
+                  pusher_uncertainty: float = 0.0,
+                  max_screened: Optional[int] = None) -> VerificationRun:
     """
     Roll out every push ``rollouts`` times under uncertainty (screening first).
 
     With more than ``keep`` pushes, each is first screened with
-    :data:`SCREEN_ROLLOUTS` rollouts (at most :data:`MAX_SCREENED` pushes, in
+    :data:`SCREEN_ROLLOUTS` rollouts (at most ``max_screened`` pushes, in
     the order given; the others stay in the run without rollouts).  Then, for
     :data:`REFINE_ROUNDS` rounds, the :data:`REFINE_TOP` best screened pushes
     get their ``neighbours`` screened too (a local search: seat rates change
     within millimetres along a boundary).  Then the ``keep`` best by Wilson
     lower bound get the remaining rollouts, and the :data:`CONFIRM_TOP` best
     of those N more on fresh draws (against the winner's curse of picking the
-    best of many noisy rates).  Rollout j of every push starts from the same
+    best of many noisy rates).  Last, for up to :data:`TOP_UP_ROUNDS` rounds,
+    a screened push that now ranks among the ``keep`` best gets the rest of
+    its N rollouts.  Rollout j of every push starts from the same
     perturbed draw j, so a push with n rollouts ran on draws 0 .. n - 1 of
     ``draw_perturbations(part, fixels, n, pose_uncertainty,
     friction_uncertainty, seed)``, whatever else the run held.  Ties of the
@@ -573,6 +670,12 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
         [m] neighbourhood of the tie-break (0: none).
     threads : int
         Threads of :mod:`mujoco.rollout` (the results do not depend on it).
+    tip : TipExecution or None
+        The robot's tip (:class:`RolloutEngine`); None: a force fixed to the part.
+    pusher_friction, pusher_uncertainty : float
+        The tip's friction and its +- relative uniform error (drawn with the others).
+    max_screened : int, optional
+        Screening cap (default :data:`MAX_SCREENED`).
 
     Returns
     -------
@@ -582,12 +685,14 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
     trials = [_as_trial(p, i) for i, p in enumerate(pushes)]
     run = VerificationRun(trials=trials)
     screening = len(trials) > keep
-    count = min(len(trials), MAX_SCREENED) if screening else len(trials)
+    cap = MAX_SCREENED if max_screened is None else int(max_screened)
+    count = min(len(trials), cap) if screening else len(trials)
     if not count:
         return run
     confirm = min(CONFIRM_TOP, keep, count) if count > 1 else 0
     draws = draw_perturbations(part, fixels, rollouts * (2 if confirm else 1),
-                               pose_uncertainty, friction_uncertainty, seed)
+                               pose_uncertainty, friction_uncertainty, seed,
+                               pusher_friction, pusher_uncertainty)
     screen = min(rollouts, SCREEN_ROLLOUTS) if screening else rollouts
     refine = REFINE_ROUNDS if screening and neighbours is not None else 0
     planned = (count + refine * REFINE_TOP * 4) * screen + \
@@ -601,9 +706,11 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
             run.budget_reached = True
         return run.cancelled or run.budget_reached
 
-    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=threads) as engine:
+    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=threads,
+                       tip=tip) as engine:
         def stage(batch: Sequence[PushTrial], first: int, last: int) -> None:
-            jobs = [(trial.spec, j, draws.poses[j], draws.friction[j])
+            jobs = [(trial.spec, j, draws.poses[j], draws.friction[j],
+                     draws.pusher_friction[j])
                     for trial in batch for j in range(first, last)]
             if not jobs or halt():
                 return
@@ -653,6 +760,13 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
             stage(in_order(best(keep, least=screen)), screen, rollouts)
         if confirm and not (run.cancelled or run.budget_reached):
             stage(in_order(best(confirm, least=rollouts)), rollouts, 2 * rollouts)
+        for _ in range(TOP_UP_ROUNDS):
+            # a screened push that now ranks among the best gets its N rollouts too: no
+            # reported claim rests on the few draws it was picked on
+            short = [t for t in best(keep) if t.stats.n < rollouts]
+            if not short or run.cancelled or run.budget_reached:
+                break
+            stage(in_order(short), screen, rollouts)
     run.rollouts_done = finished[0]
     for trial, rate in zip(trials, pooled_rates([t.spec for t in trials],
                                                 [t.stats for t in trials], pool_radius)):
@@ -714,19 +828,39 @@ def summarize(stats: PushStats, tol: float) -> dict:
 def simulate_push(part: Part, fixels: Sequence[Fixel], spec: PushSpec, mode: str,
                   seat_tolerance: float,
                   pose: Optional[Sequence[float]] = None,
-                  friction: Optional[Sequence[float]] = None
-                  ) -> Tuple[RolloutOutcome, np.ndarray]:
+                  friction: Optional[Sequence[float]] = None,
+                  tip: Optional[TipExecution] = None,
+                  pusher_friction: float = 0.0, with_tip: bool = False) -> tuple:
     """
     Simulate one push from the part's pose (or ``pose``) and return its end and its poses.
 
+    Parameters
+    ----------
+    part, fixels, spec, mode, seat_tolerance
+        As for :class:`RolloutEngine`.
+    pose, friction : optional
+        The start pose and the fixels' friction (default: the part's and the fixels').
+    tip : TipExecution or None
+        The robot's tip; its line is planned at the part's pose, not at ``pose``.
+    pusher_friction : float
+        The tip's friction.
+    with_tip : bool
+        Also return the tip's positions.
+
     Returns
     -------
-    (RolloutOutcome, numpy.ndarray)
-        The outcome and the ``(steps + 1, 3)`` poses, one per 1 ms step.
+    (RolloutOutcome, numpy.ndarray[, numpy.ndarray])
+        The outcome and the ``(steps + 1, 3)`` poses, one per 1 ms step; with
+        ``with_tip``, the tip's ``(steps + 1, 2)`` positions (empty without a tip).
 
     """
     start = np.asarray(part.pose if pose is None else pose, dtype=float)
     mu = np.array([f.friction for f in fixels] if friction is None else friction, dtype=float)
-    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=1) as engine:
-        outcomes, paths = engine.run([(spec, 0, start, mu)], record=True)
-    return outcomes[0], paths[0]
+    with RolloutEngine(part, fixels, mode, seat_tolerance, nthread=1, tip=tip) as engine:
+        outcomes, paths = engine.run([(spec, 0, start, mu, pusher_friction)], record=True)
+        path = paths[0]
+        tips = engine.tip_position(engine.line(spec), path) if tip is not None \
+            else np.zeros((0, 2))
+    if with_tip:
+        return outcomes[0], path[:, :3], tips
+    return outcomes[0], path[:, :3]

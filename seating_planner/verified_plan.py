@@ -15,10 +15,13 @@ from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from seating_planner.candidates import Candidate, generate_candidates, vertex_directions
+from seating_planner.candidates import (
+    Candidate, generate_candidates, reflex_vertices, spread_order, vertex_directions)
 from seating_planner.geometry import pose_matrix, to_fixture
 from seating_planner.jamming import can_hold, contacts_at, held_wrench, jamming_subset
+from seating_planner.mujoco_model import outline
 from seating_planner.ranking import PushPoint
+from seating_planner.tip import plan_line, tip_execution, TipExecution
 from seating_planner.verification import (
     hold_force, HOLD_TIME_SCALE, PushSpec, PushTrial, summarize, verify_pushes, VerifyProgress)
 
@@ -29,6 +32,17 @@ REFINE_STEPS = ((0.25, 0.5), (0.125,), (0.0625,))
 
 #: Neighbourhood of the tie-break between equally verified pushes, times the spacing.
 POOL_SPACING = 0.25
+
+#: With a tip, this many candidates are screened (rollouts of a tip are cheap, and what a
+#: tip can do is not what the one-step model names: the search must be wider).
+TIP_SCREENED = 160
+#: With a tip, boundary candidates every perimeter / TIP_SAMPLES (robust stretches of a
+#: curved part are a few centimetres long: perimeter / 64 stepped over one).
+TIP_SAMPLES = 128
+
+#: With a tip, directions are fanned this far [rad] each side of a face's normal and beyond
+#: a vertex's normal cone (wider than the pusher's friction cone: a tip may slide).
+TIP_FAN = 0.35
 
 
 @dataclass(frozen=True)
@@ -77,13 +91,17 @@ def seated_balance(seated, candidate: Candidate, wrench_pose: np.ndarray) -> Tup
 
 
 def order_candidates(seated, candidates: Sequence[Candidate],
-                     wrench_pose: np.ndarray) -> List[int]:
-    """Return the candidates to verify: held-stable without a predicted jam, then with one."""
+                     wrench_pose: np.ndarray, jams_last: bool = True) -> List[int]:
+    """
+    Return the candidates to verify: held-stable without a predicted jam, then with one.
+
+    With ``jams_last`` false, the held-stable ones in their given order.
+    """
     clean, jamming = [], []
     for i, cand in enumerate(candidates):
         stays, jams = seated_balance(seated, cand, wrench_pose)
         if stays:
-            (jamming if jams else clean).append(i)
+            (jamming if jams and jams_last else clean).append(i)
     return clean + jamming
 
 
@@ -133,13 +151,22 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     pose = np.asarray(part.pose, dtype=float)
     mode = scenario.execution.mode
     verify = scenario.verify
-    cands = generate_candidates(boundary, pose, scenario.pusher.friction, seeds=points)
+    tip = scenario_tip(scenario)
+    spread = scenario.pusher.friction if tip is None else \
+        max(scenario.pusher.friction, math.tan(TIP_FAN))
+    spacing = None if tip is None else boundary.perimeter / TIP_SAMPLES
+    generated = spread_order(generate_candidates(boundary, pose, spread, seeds=points,
+                                                 spacing=spacing))
+    reaches = _Reaches(scenario, tip, fixels)
+    cands = tuple(reaches.label(c) for c in generated if reaches(c))
     seeds: List[Optional[PushPoint]] = [None] * len(cands)
     for i, cand in enumerate(cands):
         if cand.source == 'region':
             seeds[i] = _match_seed(cand, points, pose)
     seated = contacts_at(boundary, fixels)     # the same for every candidate
-    order = order_candidates(seated, cands, pose)
+    # With a tip the jam test's order is not used: it predicts jams of a force fixed to
+    # the part, and sent the curved part's one robust plate push past the screening cap.
+    order = order_candidates(seated, cands, pose, jams_last=tip is None)
     region_sizes = [float(np.linalg.norm(p.impulse[:2])) for p in points]
     strike_default = float(np.median(region_sizes)) if region_sizes else \
         float(part.mass) * float(boundary.scale) / HOLD_TIME_SCALE
@@ -162,7 +189,7 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
 
     trials = [trial(cands[i], seeds[i]) for i in order]
     cones = {v: (d[0], d[-1]) for v, d in vertex_directions(
-        boundary, scenario.pusher.friction, 2)} if boundary.kind == 'polygon' else {}
+        boundary, spread, 2)} if boundary.kind == 'polygon' else {}
 
     dedup = 1e-9 * float(boundary.scale)
 
@@ -173,8 +200,8 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     def neighbours(near_of: PushTrial, round_: int) -> List[PushTrial]:
         out = []
         for near in _nearby(boundary, near_of.label[0], REFINE_STEPS[round_], cones):
-            if not known(near) and seated_balance(seated, near, pose)[0]:
-                out.append(trial(near, None))
+            if not known(near) and reaches(near) and seated_balance(seated, near, pose)[0]:
+                out.append(trial(reaches.label(near), None))
         return out
 
     tol = scenario.execution.seat_tolerance * float(boundary.scale)
@@ -192,12 +219,74 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
                         seed=verify.seed, progress=report, should_stop=should_stop,
                         deadline=deadline, neighbours=neighbours,
                         pool_radius=POOL_SPACING * boundary.perimeter / 64,
-                        threads=verify.threads)
-    return VerifiedPushes(points=tuple(_ranked(run.trials, tol)), cancelled=run.cancelled,
+                        threads=verify.threads, tip=tip,
+                        max_screened=None if tip is None else TIP_SCREENED,
+                        pusher_friction=scenario.pusher.friction,
+                        pusher_uncertainty=verify.pusher_friction_uncertainty)
+    return VerifiedPushes(points=tuple(_ranked(run.trials, tol, verify.rollouts)),
+                          cancelled=run.cancelled,
                           budget_reached=run.budget_reached,
-                          candidates=len(cands) - len(order) + len(run.trials),
+                          candidates=len(generated) - len(order) + len(run.trials),
                           screened=sum(1 for t in run.trials if t.stats.n),
                           rollouts=run.rollouts_done)
+
+
+def scenario_tip(scenario) -> Optional[TipExecution]:
+    """Return the scenario's tip resolved for its part and uncertainty (None: applied force)."""
+    boundary = scenario.problem.part.boundary
+    return tip_execution(scenario.pusher, scenario.execution.mode, float(boundary.scale),
+                         outline(boundary), scenario.verify.pose_uncertainty)
+
+
+def push_line(scenario, point: PushPoint):
+    """
+    Return the tip's line of a push of ``scenario`` (:class:`seating_planner.tip.Line`).
+
+    None for an applied force.  The line is planned at the part's start pose and
+    fixed in the fixture frame: where the tip starts (``start``), its direction,
+    and why it would not reach the point (``blocked``, ``''`` when it does).
+    """
+    tip = scenario_tip(scenario)
+    if tip is None:
+        return None
+    part = scenario.problem.part
+    pose = np.asarray(part.pose, dtype=float)
+    rot, _ = pose_matrix(pose)
+    fixels = scenario.fixels
+    return plan_line(tip, float(part.boundary.scale), np.asarray(point.position, dtype=float),
+                     np.asarray(point.direction, dtype=float),
+                     outline(part.boundary) @ rot.T + pose[:2], fixels)
+
+
+class _Reaches:
+    """Whether the tip reaches a candidate's point along its line (at the nominal pose)."""
+
+    def __init__(self, scenario, tip: Optional[TipExecution], fixels) -> None:
+        part = scenario.problem.part
+        self.tip = tip
+        self.pose = np.asarray(part.pose, dtype=float)
+        self.size = float(part.boundary.scale)
+        self.fixels = fixels
+        rot, _ = pose_matrix(self.pose)
+        self.rot = rot
+        self.outline = outline(part.boundary) @ rot.T + self.pose[:2]
+        self.reflex = set(reflex_vertices(part.boundary)) if part.boundary.kind == 'polygon' \
+            else set()
+
+    def __call__(self, cand: Candidate) -> bool:
+        """Return True when nothing blocks the candidate's line (always, without a tip)."""
+        if self.tip is None:
+            return True
+        line = plan_line(self.tip, self.size, to_fixture(self.pose, cand.position),
+                         self.rot @ np.asarray(cand.direction, dtype=float), self.outline,
+                         self.fixels)
+        return not line.blocked
+
+    def label(self, cand: Candidate) -> Candidate:
+        """Return the candidate, a vertex push into a notch labelled ``'notch'``."""
+        if cand.source == 'vertex' and cand.segment in self.reflex:
+            return replace(cand, source='notch')
+        return cand
 
 
 def push_spec(scenario, point: PushPoint) -> PushSpec:
@@ -265,8 +354,13 @@ def _match_seed(cand: Candidate, points: Sequence[PushPoint], pose: np.ndarray
     return None
 
 
-def _ranked(trials: Sequence[PushTrial], tol: float) -> List[PushPoint]:
-    """Return the trials' push points with their own rollouts, best ``success_lower`` first."""
+def _ranked(trials: Sequence[PushTrial], tol: float, full: int = 0) -> List[PushPoint]:
+    """
+    Return the trials' push points with their own rollouts, best ``success_lower`` first.
+
+    Pushes with at least ``full`` rollouts come before the others (a rate on a few
+    screening draws, picked as the best of many, is not a claim to put first).
+    """
     out, keys = [], []
     for trial in trials:
         point = trial.label[1]
@@ -275,6 +369,6 @@ def _ranked(trials: Sequence[PushTrial], tol: float) -> List[PushPoint]:
         out.append(point)
         lower = -1.0 if math.isnan(point.success_lower) else point.success_lower
         near = -1.0 if math.isnan(trial.pooled) else trial.pooled
-        keys.append((-lower, -near, -point.rollouts))
+        keys.append((point.rollouts < full, -lower, -near, -point.rollouts))
     order = sorted(range(len(out)), key=lambda k: keys[k])
     return [out[k] for k in order]

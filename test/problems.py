@@ -241,15 +241,15 @@ def jamming_fixture() -> Problem:
 
 
 def _verified_doc(name, inertia, pose, points, fixels) -> dict:
-    """Return a verified scenario mapping (the shipped verified settings) of a polygon part."""
+    """Return a verified scenario mapping (verified_small's settings) of a polygon part."""
     return {
         'name': name, 'time_step': 1.0,
         'part': {'mass': 1.0, 'inertia': inertia, 'velocity': [0.0, 0.0, 0.0], 'pose': pose,
                  'boundary': {'kind': 'polygon', 'points': points}},
         'fixels': [{'position': p, 'normal': n, 'friction': 0.15} for p, n in fixels],
-        'pusher': {'friction': 0.1},
+        'pusher': {'friction': 0.1, 'tip': {'shape': 'applied_force'}},
         'push_region': {'resolution': 0.01, 'max_push_points': 10,
-                        'require_stability': False, 'time_budget': 60.0},
+                        'require_stability': False},
         'execution': {'mode': 'hold', 'seat_tolerance': 0.001},
         'verify': {'rollouts': 32, 'pose_uncertainty': [0.003, 0.003, 0.003],
                    'friction_uncertainty': 0.2, 'candidates': 10, 'seed': 0},

@@ -27,7 +27,7 @@ from seating_planner.verified_plan import push_spec
 
 SETTINGS = dict(derandomize=True, deadline=None, database=None, print_blob=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-RECTANGLE = load_scenario(SCENARIOS / 'verified' / 'rectangle_fixels.yaml')
+RECTANGLE = load_scenario(SCENARIOS / 'verified_small' / 'rectangle_fixels.yaml')
 PART, FIXELS, VERIFY = RECTANGLE.problem.part, RECTANGLE.fixels, RECTANGLE.verify
 TOL = RECTANGLE.execution.seat_tolerance * float(PART.boundary.scale)
 #: The rectangle's corners (part frame), counter-clockwise.

@@ -79,7 +79,9 @@ RESULT_FIELDS = {
         'fixels': 'sequence<seating_planner_interfaces/Fixel>', 'max_push_points': 'uint32',
         'time_budget': 'double', 'execution_mode': 'string', 'seat_tolerance': 'double',
         'rollouts': 'uint32', 'pose_uncertainty': 'sequence<double>',
-        'friction_uncertainty': 'sequence<double>', 'candidates': 'uint32', 'seed': 'uint32'}),
+        'friction_uncertainty': 'sequence<double>', 'candidates': 'uint32', 'seed': 'uint32',
+        'tip_shape': 'string', 'tip_radius': 'double', 'tip_width': 'double',
+        'pusher_friction_uncertainty': 'sequence<double>'}),
     (PlanVerifiedPushes.Result, {'plan': 'seating_planner_interfaces/SeatingPlan',
                                  'partial': 'boolean', 'cancelled': 'boolean'}),
     (PlanVerifiedPushes.Feedback, {

@@ -12,7 +12,7 @@ import mujoco_oracle
 import numpy as np
 import pytest
 
-RECTANGLE = (Path(__file__).resolve().parents[1] / 'config' / 'scenarios' / 'verified'
+RECTANGLE = (Path(__file__).resolve().parents[1] / 'config' / 'scenarios' / 'verified_small'
              / 'rectangle_fixels.yaml')
 #: Part size 1.5 m, mass 1 kg: force = mass x size / (0.5 s)^2.
 FORCE = 6.0

@@ -31,6 +31,7 @@ from seating_planner.ros_node import SeatingPlannerNode, spin
 from seating_planner.ros_params import DEFAULTS, goal_config, NodeConfig
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
+from seating_planner.tip import TipConfig
 from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.srv import PlanSeating
@@ -403,6 +404,27 @@ def test_goal_fields_override_the_parameters():
                                          friction_uncertainty=0.0, candidates=4, seed=9,
                                          threads=DEFAULTS['verify.threads'])
     assert DEFAULTS['verify.friction_uncertainty'] > 0.0   # the explicit zero overrode it
+
+
+def test_goal_tip_fields_override_the_pusher_parameters():
+    goal = PlanVerifiedPushes.Goal(tip_shape='flat', tip_width=0.4,
+                                   pusher_friction_uncertainty=[0.3])
+    config = goal_config(DEFAULTS, goal)
+    assert config.pusher.tip == TipConfig('flat', width=0.4)
+    assert config.verify.pusher_friction_uncertainty == 0.3
+    assert DEFAULTS['pusher.tip.shape'] == ''       # the parameter: round for held pushes
+    assert NodeConfig.from_values(DEFAULTS).pusher.tip_for('hold').shape == 'round'
+
+
+@pytest.mark.parametrize('goal, field', [
+    (dict(tip_shape='square'), 'tip_shape'),
+    (dict(tip_shape='round', tip_radius=-1.0), 'tip_radius'),
+    (dict(pusher_friction_uncertainty=[0.1, 0.2]), 'pusher_friction_uncertainty'),
+    (dict(pusher_friction_uncertainty=[1.5]), 'pusher_friction_uncertainty')])
+def test_goal_tip_errors_name_the_goal_field(goal, field):
+    with pytest.raises(InvalidInputError) as info:
+        goal_config(DEFAULTS, PlanVerifiedPushes.Goal(**goal))
+    assert info.value.field == field
 
 
 def test_goal_errors_name_the_goal_field():

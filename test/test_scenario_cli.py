@@ -191,7 +191,7 @@ def test_verify_reports_both_simulations_and_writes_an_animation(tmp_path, capsy
 
 def test_verify_in_mujoco_prints_the_outcome_and_animates_the_held_push(tmp_path, capsys):
     gif = tmp_path / 'held.gif'
-    code = main(['verify', str(SCENARIOS / 'verified' / 'rectangle_fixels.yaml'),
+    code = main(['verify', str(SCENARIOS / 'verified_small' / 'rectangle_fixels.yaml'),
                  '--animate', str(gif)])
     out = capsys.readouterr().out
     assert 'claimed: seats in' in out
@@ -215,7 +215,7 @@ def test_verify_in_mujoco_explains_a_failure(capsys):
 @pytest.mark.slow
 def test_verify_replays_a_claim_on_the_draws_it_was_claimed_on(capsys):
     # the bracket's second verified push (issue 19: its claim once belonged to another push)
-    code = main(['verify', str(SCENARIOS / 'verified' / 'l_bracket.yaml'), '--push', '2',
+    code = main(['verify', str(SCENARIOS / 'verified_small' / 'l_bracket.yaml'), '--push', '2',
                  '--replay'])
     out = capsys.readouterr().out
     claim = re.search(r'claimed: seats in (\d+) of (\d+) perturbed rollouts', out)
@@ -239,7 +239,8 @@ def test_verify_replay_says_when_a_claim_does_not_reproduce(monkeypatch, capsys)
         return dataclasses.replace(result, push_points=(wrong,) + result.push_points[1:])
 
     monkeypatch.setattr(cli.Planner, 'plan', doctored)
-    code = main(['verify', str(SCENARIOS / 'verified' / 'rectangle_fixels.yaml'), '--replay'])
+    code = main(['verify', str(SCENARIOS / 'verified_small' / 'rectangle_fixels.yaml'),
+                 '--replay'])
     out = capsys.readouterr().out
     assert code == 4
     assert 'NOT the claimed' in out

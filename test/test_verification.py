@@ -18,7 +18,7 @@ from seating_planner.verification import (
     draw_perturbations, hold_force, PushSpec, simulate_push, verify_pushes, wilson_lower)
 import yaml
 
-VERIFIED = SCENARIOS / 'verified'
+VERIFIED = SCENARIOS / 'verified_small'
 RECTANGLE = SCENARIOS / 'rectangle_fixels.yaml'
 
 
@@ -34,15 +34,23 @@ def test_defaults_are_hold_and_verification_off():
     assert scenario.verify.rollouts == 0
 
 
-def test_verified_scenarios_load_with_the_issue_settings():
+@pytest.mark.parametrize('folder, pose, angle, friction, pusher, tip', [
+    # a real cell's errors with a round tip (issue 20), and the small setting kept as it was
+    ('verified', 0.01, 0.02, 0.3, 0.3, 'round'),
+    ('verified_small', 0.003, 0.003, 0.2, 0.0, 'applied_force')])
+def test_verified_scenarios_load_with_the_issue_settings(folder, pose, angle, friction, pusher,
+                                                         tip):
     for name in ('rectangle_fixels', 'curved_bspline', 'l_bracket'):
-        scenario = load_scenario(VERIFIED / f'{name}.yaml')
+        scenario = load_scenario(SCENARIOS / folder / f'{name}.yaml')
         size = scenario.problem.part.boundary.scale
         assert scenario.execution.mode == 'hold'
         assert scenario.verify.rollouts == 32
         np.testing.assert_allclose(scenario.verify.pose_uncertainty,
-                                   (0.003 * size, 0.003 * size, 0.003), rtol=1e-5)
-        assert scenario.verify.friction_uncertainty == 0.2
+                                   (pose * size, pose * size, angle), rtol=1e-5)
+        assert scenario.verify.friction_uncertainty == friction
+        assert scenario.verify.pusher_friction_uncertainty == pusher
+        assert scenario.pusher.tip_for('hold').shape == tip
+        assert scenario.verify.time_budget == 300.0     # the default covers verification
         # the same part and fixels as the shipped scenario
         plain = load_scenario(SCENARIOS / f'{name}.yaml')
         assert scenario.problem.part.boundary == plain.problem.part.boundary
@@ -279,7 +287,7 @@ def test_a_verification_stopped_before_any_rollout_says_none_was_verified():
 
 def test_time_budget_stops_verification():
     scenario = load_scenario(VERIFIED / 'rectangle_fixels.yaml')
-    tight = replace(scenario, push_region=replace(scenario.push_region, time_budget=0.5))
+    tight = replace(scenario, verify=replace(scenario.verify, time_budget=0.5))
     result = Planner().plan(tight)
     assert result.time_budget_reached
     assert 'time budget' in result.message
@@ -301,8 +309,8 @@ def test_verified_plan_ranks_by_success_lower_and_fills_the_fields():
     assert top.execution == 'hold' and top.hold_time > 0
     np.testing.assert_allclose(np.linalg.norm(top.force), hold_force(scenario.problem.part))
     np.testing.assert_allclose(top.force / np.linalg.norm(top.force), top.direction)
-    assert top.source in ('region', 'boundary', 'vertex')
-    assert {p.source for p in points} - {'region', 'boundary', 'vertex'} == set()
+    assert top.source == 'notch'        # the bracket's inner corner: a reflex vertex
+    assert {p.source for p in points} - {'region', 'boundary', 'vertex', 'notch'} == set()
 
 
 def test_too_few_rollouts_to_show_a_robust_push_says_so():

@@ -36,7 +36,7 @@ def scenario_path(tmp_path_factory):
 
     def path(name):
         if name in SHIPPED:
-            return SCENARIOS / 'verified' / f'{name}.yaml'
+            return SCENARIOS / 'verified_small' / f'{name}.yaml'
         out = folder / f'{name}.yaml'
         if not out.exists():
             out.write_text(yaml.safe_dump(UNSEEN_VERIFIED[name]), encoding='utf-8')

@@ -2,7 +2,7 @@
 The verified top push against an independent MuJoCo oracle (test/mujoco_oracle.py).
 
 For each shipped scenario with a boundary and fixels, the verified copy
-(config/scenarios/verified/, hold, 32 rollouts, pose +-0.003 x size and
+(config/scenarios/verified_small/: an applied force, hold, 32 rollouts, pose +-0.003 x size and
 +-0.003 rad, friction +-20 %) is planned; the top push is then rolled out 64
 times by the oracle, with its own perturbations, model and gap computation.
 """
@@ -17,7 +17,7 @@ from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario
 from seating_planner.verification import hold_force
 
-VERIFIED = SCENARIOS / 'verified'
+VERIFIED = SCENARIOS / 'verified_small'
 NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')
 #: Oracle seat rate the top push must reach (the issue's criterion).  On the curved part
 #: the best pushes seat in about 0.9 to 0.95 only (a band about 1.5 cm long of the

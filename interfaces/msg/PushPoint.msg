@@ -75,6 +75,8 @@ uint32 rollouts
 # "jammed: contacts 1, 2 hold, gap 3 open 4.2 mm" or "left the fixture".
 string outcome
 
-# Where the candidate came from: "region" (the one-step pushing region), "boundary" or
-# "vertex".
+# Where the candidate came from: "region" (the one-step pushing region), "boundary",
+# "vertex" (a convex corner) or "notch" (a concave corner: a tip there touches both edges).
+# With a tip, the tip moves along the line through position along direction, fixed in the
+# fixture frame, from clear of the part.
 string source

@@ -1,6 +1,9 @@
-# l_bracket.yaml with held pushes verified in MuJoCo under uncertainty: 32 rollouts per
-# push, start pose +-0.00375 m, +-0.00375 m, +-0.003 rad (0.003 x the part size 1.25 m)
-# and fixel friction +-20 %.  See doc/verification.md.
+# l_bracket.yaml with held pushes verified in MuJoCo as a robot executes them: a round
+# tip (radius 1 % of the part size) moved along a line fixed in the fixture frame,
+# under the errors of a real cell: start pose +-0.0125 m, +-0.0125 m, +-0.02 rad
+# (1 % of the part size 1.25 m; about a camera's error), fixel and pusher
+# friction +-30 %; 32 rollouts per push.  The small errors of a precise cell:
+# ../verified_small/.  See doc/verification.md.
 # An L-shaped bracket (long leg along x, short leg up at the left), part frame at its
 # centroid, seated against a left stop and two floor fixels under the long leg.
 name: l_bracket_verified
@@ -25,17 +28,18 @@ fixels:
     friction: 0.15
 pusher:
   friction: 0.1
+  tip: {shape: round}           # or {shape: flat} (a plate), {shape: applied_force}
 push_region:
   resolution: 0.01
   max_push_points: 10
   require_stability: false
-  time_budget: 60.0            # verification stops at the budget too
 execution:
   mode: hold                    # a constant force held until seated and at rest
   seat_tolerance: 0.001         # gaps within 0.1 % of the part size count as seated
 verify:
   rollouts: 32
-  pose_uncertainty: [0.00375, 0.00375, 0.003]
-  friction_uncertainty: 0.2
+  pose_uncertainty: [0.0125, 0.0125, 0.02]
+  friction_uncertainty: 0.3
+  pusher_friction_uncertainty: 0.3
   candidates: 10                # verified with all 32 rollouts after screening
   seed: 0

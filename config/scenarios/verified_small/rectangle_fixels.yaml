@@ -1,0 +1,44 @@
+# rectangle_fixels.yaml verified as before the robot-tip model: the push a force fixed to a
+# point of the part (a robot that knows the pose error), under the small errors of
+# a precise cell: start pose +-0.0045 m, +-0.0045 m, +-0.003 rad (0.003 x the part
+# size 1.5 m), fixel friction +-20 %; 32 rollouts per push.  Kept for
+# comparison with ../verified/ (a round tip, a real cell's errors).
+# See doc/verification.md.
+# The paper's Example 2 rectangle given geometrically: the fixels of Fig. 3 and the part's
+# pose; the gaps and contact points follow from ray casting along the fixel normals.
+name: rectangle_fixels_verified_small
+time_step: 1.0
+part:
+  mass: 1.0
+  inertia: 1.0
+  velocity: [0.0, 0.0, 0.0]
+  pose: [0.05, 0.06, -0.06]     # x, y [m], theta [rad] of the part frame in the fixture frame
+  boundary:
+    kind: polygon
+    points: [[-1.0, -1.0], [1.5, -1.0], [1.5, 1.0], [-1.0, 1.0]]
+fixels:
+  - position: [-1.0, 0.0]
+    normal: [1.0, 0.0]
+    friction: 0.1
+  - position: [0.0, -1.0]
+    normal: [0.0, 1.0]
+    friction: 0.1
+  - position: [1.0, -1.0]
+    normal: [0.0, 1.0]
+    friction: 0.1
+pusher:
+  friction: 0.0
+  tip: {shape: applied_force}
+push_region:
+  resolution: 0.01
+  max_push_points: 10
+  require_stability: false
+execution:
+  mode: hold                    # a constant force held until seated and at rest
+  seat_tolerance: 0.001         # gaps within 0.1 % of the part size count as seated
+verify:
+  rollouts: 32
+  pose_uncertainty: [0.0045, 0.0045, 0.003]
+  friction_uncertainty: 0.2
+  candidates: 10                # verified with all 32 rollouts after screening
+  seed: 0
