@@ -307,7 +307,7 @@ def _nearby(boundary, cand: Candidate, steps: Sequence[float], cones: dict
             ) -> List[Candidate]:
     """Candidates near ``cand``: moved along the boundary, or a vertex push turned."""
     out = []
-    if cand.source == 'vertex':
+    if cand.source in ('vertex', 'notch'):
         lo, hi = cones.get(cand.segment, (None, None))
         if lo is None:
             return out

@@ -252,6 +252,23 @@ def test_verify_replay_needs_a_verified_push_in_mujoco(extra, capsys):
     assert '--replay' in capsys.readouterr().err
 
 
+@pytest.mark.slow
+def test_verify_and_plot_draw_the_robots_tip(tmp_path, capsys):
+    # the shipped verified rectangle: a round tip under a real cell's errors
+    path = SCENARIOS / 'verified' / 'rectangle_fixels.yaml'
+    gif, png = tmp_path / 'tip.gif', tmp_path / 'plan.png'
+    code = main(['verify', str(path), '--animate', str(gif)])
+    out = capsys.readouterr().out
+    assert code in (0, 3)
+    assert 'round tip, radius 15 mm along the line from' in out
+    assert 'pusher friction +-30%' in out
+    assert gif.read_bytes()[:6] in (b'GIF87a', b'GIF89a')
+    assert main(['plan', str(path), '--plot', str(png)]) == 0
+    out = capsys.readouterr().out
+    assert 'Verified pushes (hold, round tip, radius 15 mm;' in out
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
 def test_verify_rejects_a_push_index_out_of_range(capsys):
     assert main(['verify', str(SCENARIOS / 'l_bracket.yaml'), '--push', '99']) == 2
     assert '--push' in capsys.readouterr().err
