@@ -249,13 +249,8 @@ def push_line(scenario, point: PushPoint):
     tip = scenario_tip(scenario)
     if tip is None:
         return None
-    part = scenario.problem.part
-    pose = np.asarray(part.pose, dtype=float)
-    rot, _ = pose_matrix(pose)
-    fixels = scenario.fixels
-    return plan_line(tip, float(part.boundary.scale), np.asarray(point.position, dtype=float),
-                     np.asarray(point.direction, dtype=float),
-                     outline(part.boundary) @ rot.T + pose[:2], fixels)
+    return _Reaches(scenario, tip, scenario.fixels).line(
+        np.asarray(point.position, dtype=float), np.asarray(point.direction, dtype=float))
 
 
 class _Reaches:
@@ -277,10 +272,12 @@ class _Reaches:
         """Return True when nothing blocks the candidate's line (always, without a tip)."""
         if self.tip is None:
             return True
-        line = plan_line(self.tip, self.size, to_fixture(self.pose, cand.position),
-                         self.rot @ np.asarray(cand.direction, dtype=float), self.outline,
-                         self.fixels)
-        return not line.blocked
+        return not self.line(to_fixture(self.pose, cand.position),
+                             self.rot @ np.asarray(cand.direction, dtype=float)).blocked
+
+    def line(self, position: np.ndarray, direction: np.ndarray):
+        """Return the tip's line through ``position`` along ``direction`` (fixture frame)."""
+        return plan_line(self.tip, self.size, position, direction, self.outline, self.fixels)
 
     def label(self, cand: Candidate) -> Candidate:
         """Return the candidate, a vertex push into a notch labelled ``'notch'``."""
