@@ -22,7 +22,7 @@ from seating_planner.geometry import Boundary, cross2, pose_matrix, to_part
 from seating_planner.push_region import ArcLengthTable
 
 #: Candidate sources, in the order they are listed.
-SOURCES = ('region', 'vertex', 'notch', 'boundary')
+SOURCES = ('region', 'vertex', 'notch', 'flush', 'straddle', 'boundary')
 
 #: Default boundary samples: ``spacing = perimeter / DEFAULT_SAMPLES``.
 DEFAULT_SAMPLES = 64
@@ -46,7 +46,9 @@ class Candidate:
     Attributes
     ----------
     position : numpy.ndarray
-        ``(2,)`` the pushed boundary point, part frame [m] (read-only).
+        ``(2,)`` the pushed boundary point, part frame [m] (read-only); for a
+        plate resting on two points, the centre of its face when seated (a point
+        of the push line off the boundary).
     direction : numpy.ndarray
         ``(2,)`` unit direction of the pusher's force on the part (into the
         part), part frame (read-only).  At a pose :math:`(x, y, \theta)` the
@@ -59,7 +61,9 @@ class Candidate:
         segment ``i`` is vertex ``i``).
     source : str
         ``'region'`` (a ranked one-step push), ``'vertex'`` (a convex polygon
-        vertex), ``'notch'`` (a reflex vertex: a tip there touches both edges) or
+        vertex), ``'notch'`` (a reflex vertex: a tip there touches both edges),
+        ``'flush'`` or ``'straddle'`` (a flat plate resting on two points of the
+        part at the goal pose: :mod:`seating_planner.plate_candidates`) or
         ``'boundary'`` (an arc-length sample).
 
     """

@@ -172,8 +172,10 @@ class PushPoint:
         ``''`` unverified; ``'seated'`` when every rollout seated; otherwise the
         most frequent failure (:func:`seating_planner.verification.describe_failure`).
     source : str
-        ``'region'`` (one-step pushing region), ``'boundary'``, ``'vertex'`` or
-        ``'notch'`` (a reflex vertex; :mod:`seating_planner.candidates`).
+        ``'region'`` (one-step pushing region), ``'boundary'``, ``'vertex'``,
+        ``'notch'`` (a reflex vertex; :mod:`seating_planner.candidates`), ``'flush'``
+        or ``'straddle'`` (a plate on two points of the part;
+        :mod:`seating_planner.plate_candidates`).
 
     """
 

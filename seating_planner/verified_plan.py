@@ -19,7 +19,8 @@ from seating_planner.candidates import (
     Candidate, generate_candidates, reflex_vertices, spread_order, vertex_directions)
 from seating_planner.geometry import pose_matrix, to_fixture
 from seating_planner.jamming import can_hold, contacts_at, held_wrench, jamming_subset
-from seating_planner.mujoco_model import outline
+from seating_planner.mujoco_model import BSPLINE_SAMPLES, outline
+from seating_planner.plate_candidates import plate_candidates
 from seating_planner.ranking import PushPoint
 from seating_planner.tip import plan_line, tip_execution, TipExecution
 from seating_planner.verification import (
@@ -157,6 +158,11 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     spacing = None if tip is None else boundary.perimeter / TIP_SAMPLES
     generated = spread_order(generate_candidates(boundary, pose, spread, seeds=points,
                                                  spacing=spacing))
+    if tip is not None and tip.shape == 'flat':
+        generated = list(plate_candidates(
+            outline(boundary), pose, tip.size,
+            1 if boundary.kind == 'polygon' else BSPLINE_SAMPLES,
+            float(boundary.scale))) + generated
     reaches = _Reaches(scenario, tip, fixels)
     cands = tuple(reaches.label(c) for c in generated if reaches(c))
     seeds: List[Optional[PushPoint]] = [None] * len(cands)
@@ -304,6 +310,8 @@ def _nearby(boundary, cand: Candidate, steps: Sequence[float], cones: dict
             ) -> List[Candidate]:
     """Candidates near ``cand``: moved along the boundary, or a vertex push turned."""
     out = []
+    if cand.source in ('flush', 'straddle'):
+        return out
     if cand.source in ('vertex', 'notch'):
         lo, hi = cones.get(cand.segment, (None, None))
         if lo is None:

@@ -1,5 +1,5 @@
 """
-Verified pushes of a robot's tip, sensorless, against the independent tip oracle (issue 20).
+Verified pushes of a robot's tip, sensorless, against the independent tip oracle.
 
 The shipped verified scenarios (config/scenarios/verified/: a real cell's errors,
 pose +-1 % of the part size and +-0.02 rad, fixel and pusher friction +-30 %) are
@@ -9,15 +9,17 @@ its draws) and agree within 0.15 (or three standard errors of the difference, fo
 mid-range rates) with the oracle (test/mujoco_oracle.py:
 ``seat_rate_tip``, 64 fresh draws: its own model of the tip, its own perturbations,
 no code shared).  Where a robust push exists the top push must seat in at least
-0.9 of the oracle's rollouts; where none does (the oracle's own dense search,
-``best_push_tip``, finds none), the plan must say ``no_robust_push``.
+0.9 of the oracle's rollouts; where none does (a round tip on the tee of
+``problems.UNSEEN_VERIFIED``: the oracle's own dense search, ``best_push_tip``,
+finds none), the plan must say ``no_robust_push``.
 """
 
+import copy
 import functools
 
 import mujoco_oracle
 import numpy as np
-from problems import SCENARIOS
+from problems import SCENARIOS, UNSEEN_VERIFIED
 import pytest
 from seating_planner.planner import Planner
 from seating_planner.scenario import scenario_from_dict
@@ -40,21 +42,20 @@ def _tolerance(claimed, n, oracle, m=64):
     return max(ORACLE_TOLERANCE, ORACLE_SIGMAS * float(se))
 
 
-#: What the oracle's dense search finds (120 lines and vertex directions per tip, the
-#: best 5 confirmed on 64 draws; doc/verification.md) and so what the plan must do:
-#: 'robust': a push that seats >= 0.9 exists, and the top push must reach it too;
-#: 'none': no push reaches 0.5 (no_robust_push); 'fair': the top push must seat in at
-#: least 0.75 of the oracle's rollouts (the best found is below 0.9, or in a band the
-#: planner's candidates step over).
+#: What the plan must do, from the oracle's dense search (120 lines and vertex directions
+#: per tip, the best 5 confirmed on 64 draws; doc/verification.md) and from the oracle's
+#: rates of the planner's own pushes: 'robust': a push that seats >= 0.9 exists, and the
+#: top push must reach it; 'fair': the best found is below 0.9, and the top push must seat
+#: in at least 0.75 of the oracle's rollouts.  A plate straddling the bracket's notch or the
+#: curved part's shallow valley (source 'straddle') seats 64 / 64 in the oracle; its dense
+#: search, which has no such lines, finds 0.375 and 1.00 there.
 EXPECTED = {
     ('rectangle_fixels', 'round'): 'robust',
     ('rectangle_fixels', 'flat'): 'robust',
     ('l_bracket', 'round'): 'robust',
-    ('l_bracket', 'flat'): 'none',
+    ('l_bracket', 'flat'): 'robust',
     ('curved_bspline', 'round'): 'fair',
-    # the oracle finds a band about 6 mm wide near (0.134, 0.512) that seats 64 / 64 (the
-    # library's model: 61 / 64); the planner's candidates, 3.7 cm apart, step over it
-    ('curved_bspline', 'flat'): 'fair',
+    ('curved_bspline', 'flat'): 'robust',
 }
 CASES = sorted(EXPECTED)
 
@@ -136,22 +137,27 @@ def test_tip_claims_agree_with_the_independent_oracle(name, shape, scenario_file
     expected = EXPECTED[(name, shape)]
     if expected == 'robust':
         assert result.status == 'ok' and rates[0] >= 0.9, (result.message, rates[0])
-    elif expected == 'fair':
-        assert result.status == 'ok' and rates[0] >= 0.75, (result.message, rates[0])
     else:
-        assert result.status == 'no_robust_push', result.message
-        assert 'no robust push: the best seats in' in result.message
+        assert expected == 'fair'
+        assert result.status == 'ok' and rates[0] >= 0.75, (result.message, rates[0])
 
 
 @pytest.mark.slow
-def test_no_robust_push_is_what_the_oracle_finds_too(scenario_file):
-    # the plate on the bracket: the oracle's own dense search finds nothing near 0.9
-    path = scenario_file('l_bracket', 'flat')
-    doc, _, result = _plan(path)
-    best, _ = mujoco_oracle.best_push_tip(
-        path, _oracle_tip(doc, 'flat'),
-        pusher_friction_uncertainty=doc['verify']['pusher_friction_uncertainty'])
+def test_no_robust_push_is_what_the_oracle_finds_too(tmp_path):
+    # a round tip on the tee (a fixture not shipped), under a real cell's errors: the
+    # oracle's dense search finds nothing near 0.9 either
+    doc = copy.deepcopy(UNSEEN_VERIFIED['tee'])
+    size = _size(doc)
+    doc['verify'].update(pose_uncertainty=[0.01 * size, 0.01 * size, 0.02],
+                         friction_uncertainty=0.3, pusher_friction_uncertainty=0.3)
+    doc['pusher']['tip'] = {'shape': 'round'}
+    path = tmp_path / 'tee_round.yaml'
+    path.write_text(yaml.safe_dump(doc), encoding='utf-8')
+    _, _, result = _plan(path)
+    best, _ = mujoco_oracle.best_push_tip(path, _oracle_tip(doc, 'round'),
+                                          pusher_friction_uncertainty=0.3)
     assert best[2] < 0.75, best
     top = result.push_points[0]
-    assert result.status == 'no_robust_push'
+    assert result.status == 'no_robust_push', result.message
+    assert 'no robust push: the best seats in' in result.message
     assert abs(top.success_rate - best[2]) <= ORACLE_TOLERANCE, (top.success_rate, best)

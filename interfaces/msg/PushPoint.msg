@@ -76,7 +76,10 @@ uint32 rollouts
 string outcome
 
 # Where the candidate came from: "region" (the one-step pushing region), "boundary",
-# "vertex" (a convex corner) or "notch" (a concave corner: a tip there touches both edges).
+# "vertex" (a convex corner), "notch" (a concave corner: a tip there touches both edges),
+# "flush" (a flat plate along an edge of the part's convex hull when seated) or "straddle"
+# (a flat plate whose two corners rest on the part across a concavity when seated; then
+# position is the centre of the plate's face when seated, off the boundary).
 # With a tip, the tip moves along the line through position along direction, fixed in the
 # fixture frame, from clear of the part.
 string source
