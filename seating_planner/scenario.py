@@ -25,8 +25,15 @@ import yaml
 
 TOP_KEYS = {'name', 'description', 'time_step', 'part', 'contacts', 'fixels', 'pusher',
             'push_region', 'execution', 'verify'}
-PART_KEYS = {'kind', 'mass', 'inertia', 'velocity', 'pose', 'boundary'}
+PART_KEYS = {'kind', 'mass', 'density', 'inertia', 'velocity', 'pose', 'boundary'}
 BOUNDARY_KEYS = {'kind', 'points'}
+#: Keys of a boundary read from a drawing (``part.boundary.file``).
+BOUNDARY_FILE_KEYS = {'file', 'layer', 'units', 'tolerance', 'origin'}
+#: Keys of fixels read from the pins of a drawing (``fixels: {file: ...}``).
+FIXEL_FILE_KEYS = {'file', 'layer', 'units', 'tolerance', 'friction'}
+#: A hand-typed inertia beside a drawing that differs from the outline's by more than
+#: this share gives a warning (:attr:`Scenario.warnings`).
+INERTIA_CHECK = 0.01
 CONTACT_KEYS = {'point', 'normal', 'gap', 'friction'}
 FIXEL_KEYS = {'position', 'normal', 'friction'}
 PUSHER_KEYS = {'friction', 'tip', 'approach_speed', 'lateral_stiffness'}
@@ -295,6 +302,12 @@ class Scenario:
     name: str = field(default='scenario')
     execution: ExecutionConfig = ExecutionConfig()
     verify: VerifyConfig = VerifyConfig()
+    #: What the front ends should tell the user (e.g. a typed inertia that the drawing
+    #: contradicts); the library never prints them.
+    warnings: Tuple[str, ...] = ()
+    #: The part's drawing when ``part.boundary.file`` gave it
+    #: (:class:`seating_planner.cad.Outline`), else None.
+    outline: Optional[Any] = None
 
 
 def _check_keys(data: Any, allowed: set, where: str) -> Mapping:
@@ -330,7 +343,16 @@ def _boundary(data: Any):
     return Boundary(kind=kind, points=pts)
 
 
-def _part(data: Any) -> Part:
+def _outline(data: Any, base: Optional[Path]):
+    """Return the :class:`seating_planner.cad.Outline` of a ``part.boundary`` with a file."""
+    from seating_planner.cad import read_outline
+    data = _check_keys(data, BOUNDARY_FILE_KEYS, 'part.boundary')
+    return read_outline(data['file'], layer=data.get('layer'), units=data.get('units'),
+                        tolerance=data.get('tolerance'), origin=data.get('origin'), base=base)
+
+
+def _part(data: Any, base: Optional[Path] = None) -> Tuple[Part, Any, Tuple[str, ...]]:
+    """Return the part, its drawing (or None) and the warnings about it."""
     data = _check_keys(data, PART_KEYS, 'part')
     kind = data.get('kind', 'body')
     if kind == 'point':
@@ -340,14 +362,65 @@ def _part(data: Any) -> Part:
     else:
         velocity = data.get('velocity', [0.0, 0.0, 0.0])
         pose = data.get('pose', [0.0, 0.0, 0.0])
-        inertia = _require(data, 'inertia', 'part')
+        inertia = data.get('inertia')
     for key, value in (('velocity', velocity), ('pose', pose)):
         if value is not None and (not isinstance(value, (list, tuple)) or any(
                 isinstance(v, (list, tuple, Mapping)) for v in value)):
             raise ScenarioError(f'expected a list of numbers, got {value!r}', field=f'part.{key}')
-    boundary = _boundary(data['boundary']) if data.get('boundary') is not None else None
-    return Part(mass=_require(data, 'mass', 'part'), inertia=inertia, velocity=velocity,
-                kind=kind, pose=pose, boundary=boundary)
+    raw = data.get('boundary')
+    outline = None
+    if isinstance(raw, Mapping) and 'file' in raw:
+        outline = _outline(raw, base)
+        boundary = outline.boundary
+    else:
+        boundary = _boundary(raw) if raw is not None else None
+    mass, notes = _mass(data, outline)
+    if inertia is None and outline is not None and kind != 'point':
+        inertia = outline.inertia(as_scalar(mass, 'part.mass', minimum=0.0, strict=True))
+    elif outline is not None and kind != 'point':
+        typed = as_scalar(inertia, 'part.inertia', minimum=0.0, strict=True)
+        drawn = outline.inertia(as_scalar(mass, 'part.mass', minimum=0.0, strict=True))
+        if abs(typed - drawn) > INERTIA_CHECK * drawn:
+            notes += (f'part.inertia: {typed:.6g} kg m^2 differs from the outline\'s '
+                      f'{drawn:.6g} (uniform density) by {abs(typed - drawn) / drawn:.1%}; '
+                      f'using the typed value',)
+    if inertia is None and kind != 'point':
+        _require(data, 'inertia', 'part')
+    return Part(mass=mass, inertia=inertia, velocity=velocity, kind=kind, pose=pose,
+                boundary=boundary), outline, notes
+
+
+def _mass(data: Mapping, outline) -> Tuple[Any, Tuple[str, ...]]:
+    """Return ``part.mass``, or the mass of ``part.density`` [kg/m^2] over the outline."""
+    if 'density' not in data:
+        if 'mass' not in data and outline is not None:
+            raise ScenarioError('is required (or part.density [kg/m^2] with a drawing)',
+                                field='part.mass')
+        return _require(data, 'mass', 'part'), ()
+    if outline is None:
+        raise ScenarioError('needs the outline of a drawing (part.boundary.file); give '
+                            'part.mass', field='part.density')
+    if 'mass' in data:
+        raise ScenarioError('give part.mass or part.density, not both', field='part.density')
+    density = as_scalar(data['density'], 'part.density', minimum=0.0, strict=True)
+    check_range(density, 'part.density', 0.0, MAX_MAGNITUDE)
+    return density * outline.area, ()
+
+
+def _file_fixels(data: Mapping, outline, base: Optional[Path]) -> Tuple[Fixel, ...]:
+    """Return the fixels of the pins of a drawing (``fixels: {file: ..., layer: ...}``)."""
+    from seating_planner.cad import read_pins
+    data = _check_keys(data, FIXEL_FILE_KEYS, 'fixels')
+    if outline is None:
+        raise ScenarioError('fixels from a drawing need the part from a drawing '
+                            '(part.boundary.file): the pins touch its outline',
+                            field='fixels.file')
+    friction = data.get('friction', 0.0)
+    pins = read_pins(_require(data, 'file', 'fixels'), _require(data, 'layer', 'fixels'),
+                     outline, units=data.get('units'), tolerance=data.get('tolerance'),
+                     base=base)
+    return tuple(Fixel(position=pin.position, normal=pin.normal, friction=friction,
+                       name=f'fixels[{i}] ({pin.name})') for i, pin in enumerate(pins))
 
 
 def _contacts(items: Any) -> Tuple[Contact, ...]:
@@ -376,7 +449,8 @@ def _fixels(items: Any) -> Tuple[Fixel, ...]:
     return tuple(fixels)
 
 
-def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
+def scenario_from_dict(data: Any, name: str = 'scenario',
+                       base: Optional[Path] = None) -> Scenario:
     """
     Build a :class:`Scenario` from the parsed YAML mapping.
 
@@ -386,6 +460,8 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
         The document (see the README for the format).
     name : str
         Default name when the document has none.
+    base : pathlib.Path, optional
+        The folder that relative drawing files (``part.boundary.file``) are in.
 
     Returns
     -------
@@ -400,7 +476,7 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
     if data is None:
         raise ScenarioError('the scenario is empty')
     data = _check_keys(data, TOP_KEYS, '')
-    part = _part(_require(data, 'part', ''))
+    part, outline, notes = _part(_require(data, 'part', ''), base)
     check_part(part)
     time_step = data.get('time_step', 1.0)
     if ('contacts' in data) == ('fixels' in data):
@@ -409,7 +485,10 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
     if 'contacts' in data:
         problem = Problem(part, _contacts(data['contacts']), time_step)
     else:
-        fixels = _fixels(data['fixels'])
+        if isinstance(data['fixels'], Mapping):
+            fixels = _file_fixels(data['fixels'], outline, base)
+        else:
+            fixels = _fixels(data['fixels'])
         if part.boundary is None:
             raise GeometryError('fixels need the part boundary to compute the gaps',
                                 field='part.boundary')
@@ -427,7 +506,8 @@ def scenario_from_dict(data: Any, name: str = 'scenario') -> Scenario:
     pusher.tip_for(execution.mode)      # a strike with a tip of a body is refused here
     label = data.get('name', name)
     scenario = Scenario(problem=problem, pusher=pusher, push_region=region, fixels=fixels,
-                        name=str(label), execution=execution, verify=verify)
+                        name=str(label), execution=execution, verify=verify,
+                        warnings=notes, outline=outline)
     check_limits(scenario)
     return scenario
 
@@ -468,4 +548,4 @@ def load_scenario(path: Union[str, Path]) -> Scenario:
         raise ScenarioError(f'{path} is not valid YAML{where}', field='scenario') from exc
     if data is None:
         raise ScenarioError(f'{path} is empty', field='scenario')
-    return scenario_from_dict(data, name=path.stem)
+    return scenario_from_dict(data, name=path.stem, base=path.parent)

@@ -133,7 +133,8 @@ def _open(path: Path, units: Optional[str], field: str):
         raise ScenarioError(f'{path.name} has no units (the root width '
                             f'{doc.values.get("width", "missing")!r} has no absolute unit); '
                             f'give {field}.units (e.g. mm)', field=f'{field}.units')
-    return 'svg', doc, units or 'user units', factor
+    named = [u for u, f in UNITS.items() if abs(f - factor) <= 1e-12 * f]
+    return 'svg', doc, units or (named[0] if named else 'user units'), factor
 
 
 def _extent(loops: Sequence[Loop]) -> Tuple[np.ndarray, float]:

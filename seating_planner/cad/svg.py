@@ -10,6 +10,7 @@ control points (the ``bspline`` boundary kind, exactly).
 """
 
 import math
+import re
 from pathlib import Path
 from typing import List, Optional, Tuple
 
@@ -18,10 +19,9 @@ from seating_planner.cad.contours import Entity
 from seating_planner.cad.pieces import Arc, Bezier, line
 from seating_planner.errors import GeometryError, ScenarioError
 
-#: SVG length units that fix the drawing's scale (svgelements turns them into px at 96/in).
-ABSOLUTE_UNITS = ('mm', 'cm', 'in', 'pt', 'pc', 'q')
-#: Metres per px (CSS: 96 px to the inch).
-METRES_PER_PX = 0.0254 / 96.0
+#: SVG length units that fix the drawing's scale [m per unit].
+ABSOLUTE_UNITS = {'mm': 1e-3, 'cm': 1e-2, 'in': 0.0254, 'pt': 0.0254 / 72, 'pc': 0.0254 / 6,
+                  'q': 0.25e-3}
 LABEL_KEYS = ('inkscape:label', '{http://www.inkscape.org/namespaces/inkscape}label')
 _MIRROR = np.array([[1.0, 0.0], [0.0, -1.0]])
 
@@ -50,13 +50,20 @@ def metres_per_user_unit(svg) -> Optional[float]:
     """
     Return metres per user unit of the file, or None when the file has no units.
 
-    The root's ``width`` must carry an absolute unit (``200mm``): with the viewBox it
-    fixes the scale.
+    The root's ``width`` must carry an absolute unit (``200mm``): with the viewBox's
+    width it fixes the scale (taken from the text, not from svgelements' rounded px).
     """
-    width = str(svg.values.get('width', '')).strip().lower()
-    if any(width.endswith(u) for u in ABSOLUTE_UNITS):
-        return METRES_PER_PX * px_per_user_unit(svg)
-    return None
+    match = re.fullmatch(r'\s*([0-9.eE+-]+)\s*([a-zA-Z]+)\s*', str(svg.values.get('width', '')))
+    if match is None or match.group(2).lower() not in ABSOLUTE_UNITS:
+        return None
+    try:
+        width = float(match.group(1)) * ABSOLUTE_UNITS[match.group(2).lower()]
+    except ValueError:
+        return None
+    box = getattr(svg, 'viewbox', None)
+    users = float(box.width) if box is not None and getattr(box, 'width', None) else \
+        float(svg.width)
+    return width / users if users > 0 else None
 
 
 def _label(element) -> Optional[str]:
