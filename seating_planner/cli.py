@@ -1,6 +1,9 @@
 """
 Command line: ``seating-planner plan SCENARIO.yaml [--json] [--plot FILE.png]``.
 
+``seating-planner import DRAWING`` shows what a DXF or SVG drawing gives (outline,
+holes, pins, mass properties) before a scenario uses it.
+
 Exit codes: 0 success, 2 bad input or a planning error (one line on stderr,
 no traceback), 1 an unexpected internal error.
 """
@@ -214,7 +217,82 @@ def _build_parser() -> argparse.ArgumentParser:
                           help='mujoco engine, verified push: simulate the push again, one '
                           'rollout at a time, on each perturbed start its claimed rate was '
                           'measured on, and compare (exit code 4 when they differ)')
+    import_p = sub.add_parser(
+        'import', help='read a part (and pins) from a DXF or SVG drawing and show what was read')
+    import_p.add_argument('drawing', help='the .dxf or .svg file')
+    import_p.add_argument('--layer', help='DXF layer or SVG id of the part (default: all)')
+    import_p.add_argument('--units', help='drawing unit (mm, cm, m, in, ...): overrides the '
+                          "file's")
+    import_p.add_argument('--tolerance', type=float, metavar='M',
+                          help='chord tolerance of flattened curves [m] (default 1e-4 of '
+                          'the outline size)')
+    import_p.add_argument('--pins', metavar='LAYER', help='layer (or SVG group id) of the pins')
+    import_p.add_argument('--density', type=float, metavar='KG_M2',
+                          help='areal density [kg/m^2]: print the mass and inertia')
+    import_p.add_argument('--json', action='store_true', help='print one JSON document')
+    import_p.add_argument('--plot', metavar='FILE.png',
+                          help='draw the outline, holes, pins, centroid and part frame')
     return parser
+
+
+def import_drawing(args: argparse.Namespace) -> int:
+    """Run ``seating-planner import``: print what the drawing gives; returns the exit code."""
+    from seating_planner.cad import read_outline, read_pins
+    outline = read_outline(args.drawing, layer=args.layer, units=args.units,
+                           tolerance=args.tolerance)
+    pins = read_pins(args.drawing, args.pins, outline, units=args.units) if args.pins else []
+    doc = drawing_to_dict(outline, pins, args.density)
+    if args.plot:
+        from seating_planner.plotting import plot_drawing
+        plot_drawing(outline, pins, args.plot)
+    if args.json:
+        print(json.dumps(doc, indent=2, allow_nan=False))
+        return 0
+    b = outline.boundary
+    what = f'{b.kind} of {b.n_segments} ' + ('vertices' if b.kind == 'polygon'
+                                             else 'control points')
+    how = ('exact: no curve flattened' if outline.exact else
+           f'curves flattened within {outline.tolerance:.3g} m (chord tolerance)')
+    origin = ', '.join(f'{v:.6g}' for v in outline.origin)
+    lines = [f'{outline.path} (layer {outline.layer or "all"}, {outline.units}: '
+             f'{outline.factor:g} m per unit)',
+             f'  outline: {what}, {how}; {outline.entities} entities read'
+             + (f', {len(outline.skipped)} skipped ({", ".join(outline.skipped[:3])})'
+                if outline.skipped else ''),
+             f'  holes: {len(outline.holes)} (subtracted from the mass properties, not '
+             'used for contact)',
+             f'  area {outline.area:.6g} m^2; part frame origin at the area centroid, '
+             f'({origin}) in drawing units',
+             f'  polar moment of area about the origin {outline.polar_moment:.6g} m^4']
+    if args.density is not None:
+        lines.append(f'  mass {doc["mass"]:.6g} kg (density {args.density:g} kg/m^2), '
+                     f'inertia {doc["inertia"]:.6g} kg m^2')
+    if args.pins:
+        lines.append(f'  pins (layer {args.pins}): {len(pins)}, as fixels at the goal pose')
+        for k, pin in enumerate(pins):
+            lines.append(f'    {k + 1} {pin.name}: radius {pin.radius:.4g} m, fixel at '
+                         f'{_fmt(pin.position)} normal {_fmt(pin.normal)}, gap '
+                         f'{pin.gap:.3g} m')
+    print('\n'.join(lines))
+    return 0
+
+
+def drawing_to_dict(outline, pins, density: Optional[float]) -> dict:
+    """Return the JSON document of ``seating-planner import --json``."""
+    doc = {
+        'file': str(outline.path), 'layer': outline.layer, 'units': outline.units,
+        'metres_per_unit': outline.factor, 'kind': outline.boundary.kind,
+        'points': outline.boundary.points, 'exact': outline.exact,
+        'tolerance': outline.tolerance, 'holes': [h for h in outline.holes],
+        'area': outline.area, 'centroid': outline.centroid, 'origin': outline.origin,
+        'polar_moment': outline.polar_moment, 'entities': outline.entities,
+        'skipped': list(outline.skipped),
+        'pins': [{'name': p.name, 'centre': p.centre, 'radius': p.radius,
+                  'position': p.position, 'normal': p.normal, 'gap': p.gap} for p in pins]}
+    if density is not None:
+        doc['mass'] = density * outline.area
+        doc['inertia'] = outline.inertia(doc['mass'])
+    return _clean(doc)
 
 
 def verify(args: argparse.Namespace) -> int:
@@ -222,6 +300,7 @@ def verify(args: argparse.Namespace) -> int:
     from seating_planner.errors import InvalidInputError
     from seating_planner.multistep import fixels_from_problem, simulate_multistep
     scenario = load_scenario(args.scenario)
+    _warn(scenario)
     problem = scenario.problem
     if problem.part.boundary is None or problem.part.kind != 'body':
         raise InvalidInputError('verify needs a body part with a boundary', field='part.boundary')
@@ -339,6 +418,12 @@ def _replay(scenario, fixels, spec, n: int, tol: float) -> int:
                for pose, mu, pusher in zip(draws.poses, draws.friction, draws.pusher_friction))
 
 
+def _warn(scenario) -> None:
+    """Print the scenario's warnings (a typed inertia the drawing contradicts) on stderr."""
+    for text in scenario.warnings:
+        print(f'{PROG}: warning: {text}', file=sys.stderr)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the command line; returns the exit code."""
     try:
@@ -352,14 +437,15 @@ def main(argv: Optional[List[str]] = None) -> int:
 
 def _main(argv: Optional[List[str]]) -> int:
     args = _build_parser().parse_args(argv)
-    if args.command == 'verify':
+    if args.command in ('verify', 'import'):
         try:
-            return verify(args)
+            return verify(args) if args.command == 'verify' else import_drawing(args)
         except SeatingPlannerError as exc:
             print(f'{PROG}: error: {exc}', file=sys.stderr)
             return 2
     try:
         scenario = load_scenario(args.scenario)
+        _warn(scenario)
         result = Planner().plan(scenario)
         if args.plot:
             from seating_planner.plotting import plot_plan

@@ -360,3 +360,53 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
     finally:
         plt.close(fig)
     return path
+
+
+def plot_drawing(outline, pins, path: Union[str, Path]) -> Path:
+    """
+    Write a picture of what a drawing gave (``seating-planner import --plot``).
+
+    The outline as the planner sees it (part frame, metres), the holes, the pins with
+    their fixels' normals, the centroid and the part frame's axes.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 6))
+    ring = outline.boundary.polyline(48)
+    b = outline.boundary
+    how = 'exact' if outline.exact else f'within {outline.tolerance:.2g} m'
+    ax.plot(*ring.T, color='k', lw=1.5,
+            label=f'outline ({b.kind}, {b.n_segments} {"vertices" if b.kind == "polygon" else "control points"}, {how})')  # noqa: E501
+    for k, hole in enumerate(outline.holes):
+        closed = np.vstack([hole, hole[:1]])
+        ax.plot(*closed.T, color='tab:gray', lw=1.2, ls='--',
+                label='holes (mass only)' if k == 0 else None)
+    size = float(np.ptp(ring, axis=0).max())
+    for k, pin in enumerate(pins):
+        if pin.radius > 0:
+            ax.add_patch(plt.Circle(tuple(pin.centre), pin.radius, fc='#9ecae1', ec='tab:blue',
+                                    label='pins' if k == 0 else None))
+        ax.plot(*pin.position, 'b^', ms=8, label='fixels' if k == 0 else None)
+        ax.annotate('', xy=pin.position + 0.08 * size * pin.normal, xytext=pin.position,
+                    arrowprops={'arrowstyle': '->', 'color': 'b'})
+        ax.text(*(pin.position - 0.06 * size * pin.normal), f'F{k + 1}', color='b',
+                ha='center', va='center', fontsize=9)
+    ax.plot(*outline.centroid, 'r+', ms=12, mew=2, label='area centroid')
+    axis = 0.15 * size
+    ax.annotate('', xy=(axis, 0.0), xytext=(0.0, 0.0),
+                arrowprops={'arrowstyle': '-|>', 'color': 'tab:red'})
+    ax.annotate('', xy=(0.0, axis), xytext=(0.0, 0.0),
+                arrowprops={'arrowstyle': '-|>', 'color': 'tab:green'})
+    ax.plot([], [], color='tab:red', label='part frame x (= fixture frame at the goal)')
+    ax.plot([], [], color='tab:green', label='part frame y')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.margins(0.1)
+    ax.set_xlabel('x [m] (part frame)')
+    ax.set_ylabel('y [m]')
+    ax.set_title(f'{outline.path.name}: area {outline.area:.4g} m^2')
+    ax.legend(fontsize=8, loc='upper center', bbox_to_anchor=(0.5, -0.12), ncol=2,
+              frameon=False)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
