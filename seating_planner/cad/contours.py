@@ -163,16 +163,11 @@ def nest(loops: List[Loop], tolerance: float, unit: str, field: str) -> Contours
         raise GeometryError('no closed contour found', field=field)
     rings = []
     for loop in loops:
-        area = loop.green()[0]
-        if abs(area) <= 0.0:
-            raise GeometryError(f'contour of {loop.describe()} encloses no area', field=field)
-        if area < 0:
-            loop.reverse()
         ring, owner = loop.flatten(tolerance)
-        crossing = _first_self_intersection(ring) if len(ring) >= 3 else None
         if len(ring) < 3:
             raise GeometryError(f'contour of {loop.describe()} has fewer than 3 vertices',
                                 field=field)
+        crossing = _first_self_intersection(ring)
         if crossing is not None:
             i, j = crossing
             a = loop.names[owner[i]]
@@ -181,6 +176,12 @@ def nest(loops: List[Loop], tolerance: float, unit: str, field: str) -> Contours
             raise GeometryError(
                 f'self-intersecting contour: {a} crosses {b} near {_fmt(where, unit)}',
                 field=field)
+        area = loop.green()[0]
+        if abs(area) <= 0.0:
+            raise GeometryError(f'contour of {loop.describe()} encloses no area', field=field)
+        if area < 0:
+            loop.reverse()
+            ring = ring[::-1]
         rings.append(ring)
     areas = [abs(loop.green()[0]) for loop in loops]
     order = np.argsort(areas)[::-1]

@@ -173,11 +173,12 @@ def entity_pieces(entity, field: str) -> Tuple[list, Optional[np.ndarray]]:
     if kind == 'POLYLINE':
         if entity.is_2d_polyline:
             matrix = _plane(entity, field)
-            points = [(*v.dxf.location[:2], v.dxf.get('bulge', 0.0)) for v in entity.vertices]
+            points = [(v.dxf.location.x, v.dxf.location.y, v.dxf.get('bulge', 0.0))
+                      for v in entity.vertices]
             pieces = _polyline_pieces(entity, points, entity.is_closed, field)
             return [p.transformed(matrix, np.zeros(2)) for p in pieces], None
         if entity.is_3d_polyline:
-            points = [(*v.dxf.location[:2], 0.0) for v in entity.vertices]
+            points = [(v.dxf.location.x, v.dxf.location.y, 0.0) for v in entity.vertices]
             return _polyline_pieces(entity, points, entity.is_closed, field), None
         raise GeometryError(f'{_name(entity)} is a mesh, not a curve', field=field)
     if kind == 'SPLINE':

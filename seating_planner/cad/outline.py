@@ -17,6 +17,7 @@ from typing import List, Optional, Sequence, Tuple, Union
 import numpy as np
 from seating_planner.cad.contours import chain, Contours, Loop, nest
 from seating_planner.cad.mass import mass_properties
+from seating_planner.cad.pieces import FlatteningError
 from seating_planner.errors import GeometryError, InvalidInputError, ScenarioError
 from seating_planner.geometry import Boundary
 
@@ -138,7 +139,7 @@ def _open(path: Path, units: Optional[str], field: str):
 
 
 def _extent(loops: Sequence[Loop]) -> Tuple[np.ndarray, float]:
-    pts = np.vstack([np.vstack([p.start, p.end]) for loop in loops for p in loop.pieces])
+    pts = np.vstack([p.bounds() for loop in loops for p in loop.pieces])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     return 0.5 * (lo + hi), float(np.linalg.norm(hi - lo))
 
@@ -233,7 +234,7 @@ def read_outline(path: Union[str, Path], layer: Optional[str] = None,
     loops = chain(entities, join, unit if kind == 'dxf' else unit, field)
     try:
         contours = nest(loops, tol_units, unit, field)
-    except ValueError as exc:   # a flattening too fine
+    except FlatteningError as exc:
         raise GeometryError(f'tolerance {tol_m:.3g} m is too fine: {exc}',
                             field=f'{field}.tolerance') from None
     props = mass_properties([_shifted(loop, centre) for loop in [contours.outer]

@@ -24,6 +24,10 @@ ARC_PANEL = math.pi / 8
 MAX_PIECE_VERTICES = 200000
 
 
+class FlatteningError(ValueError):
+    """A chord tolerance so fine that a piece would need too many vertices."""
+
+
 @functools.lru_cache(maxsize=None)
 def _gauss(n: int) -> Tuple[np.ndarray, np.ndarray]:
     """Return Gauss-Legendre nodes and weights on [0, 1]."""
@@ -97,6 +101,11 @@ class Arc:
         """Return the same arc run the other way."""
         return Arc(self.centre, self.u, self.v, self.theta0 + self.sweep, -self.sweep)
 
+    def bounds(self) -> np.ndarray:
+        """Return the corners (lower, upper) of a box holding the whole ellipse, (2, 2)."""
+        half = np.hypot(self.u, self.v)
+        return np.stack([self.centre - half, self.centre + half])
+
     def _axis_norm(self) -> float:
         """Return the largest stretch of the map from the unit circle (its largest radius)."""
         return float(np.linalg.norm(np.stack([self.u, self.v], axis=1), 2))
@@ -112,11 +121,13 @@ class Arc:
         radius = self._axis_norm()
         ratio = min(tolerance / radius, 1.0)
         step = 2.0 * math.acos(1.0 - ratio)
+        if not step > 0.0:
+            raise FlatteningError(f'a chord tolerance of {tolerance:.3g} is below rounding')
         count = max(1, math.ceil(abs(self.sweep) / step - 1e-9))
         if self.is_closed:
             count = max(count, 3)
         if count > MAX_PIECE_VERTICES:
-            raise ValueError(f'needs {count} vertices at this tolerance')
+            raise FlatteningError(f'needs {count} vertices at this tolerance')
         return self.point(self.theta0 + self.sweep * np.arange(count) / count)
 
     def green(self) -> np.ndarray:
@@ -161,6 +172,10 @@ class Bezier:
     def is_closed(self) -> bool:
         """Return False: a Bezier piece alone never closes a contour."""
         return False
+
+    def bounds(self) -> np.ndarray:
+        """Return the corners (lower, upper) of the control points' box, (2, 2)."""
+        return np.stack([self.ctrl.min(axis=0), self.ctrl.max(axis=0)])
 
     def reversed(self) -> 'Bezier':
         """Return the same curve run the other way."""
@@ -221,7 +236,7 @@ class Bezier:
             if piece._flat_enough(tolerance):
                 out.append(piece.ctrl[0])
                 if len(out) > MAX_PIECE_VERTICES:
-                    raise ValueError(f'needs more than {MAX_PIECE_VERTICES} vertices at '
+                    raise FlatteningError(f'needs more than {MAX_PIECE_VERTICES} vertices at '
                                      'this tolerance')
                 continue
             left, right = piece.split()
