@@ -38,7 +38,8 @@ IFACE_FILES := $(shell find interfaces -type f -not -name '*~' 2>/dev/null)
 # data_files, but reinstalling keeps the metadata current and takes ~2 s).
 PKG_DATA := package.xml resource/seating_planner \
 	$(wildcard config/*.yaml) $(wildcard config/scenarios/*.yaml) \
-	$(wildcard config/scenarios/verified/*.yaml) $(wildcard config/scenarios/verified_small/*.yaml)
+	$(wildcard config/scenarios/verified/*.yaml) $(wildcard config/scenarios/verified_small/*.yaml) \
+	$(wildcard config/parts/*.yaml) $(wildcard config/parts/*.dxf) $(wildcard config/parts/*.svg)
 
 PYTEST_ARGS ?=
 SCENARIO ?= config/scenarios/paper_example2.yaml

@@ -22,11 +22,14 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-ezdxf</exec_depend>
+  <!-- svgelements (SVG drawings) has no rosdep key: pip, requirements.txt -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-shapely</test_depend>
   <test_depend>domain_coordinator</test_depend>
 
   <export>

@@ -22,15 +22,18 @@ setup(
          sorted(glob('config/scenarios/verified/*.yaml'))),
         ('share/' + package_name + '/config/scenarios/verified_small',
          sorted(glob('config/scenarios/verified_small/*.yaml'))),
+        ('share/' + package_name + '/config/parts',
+         sorted(glob('config/parts/*.yaml') + glob('config/parts/*.dxf')
+                + glob('config/parts/*.svg'))),
     ],
     python_requires='>=3.11',
-    install_requires=['numpy', 'scipy', 'osqp', 'PyYAML'],
+    install_requires=['numpy', 'scipy', 'osqp', 'PyYAML', 'ezdxf', 'svgelements'],
     extras_require={
         'verify': ['pymunk', 'mujoco'],
         'plot': ['matplotlib'],
         # colcon runs pytest only for a package that declares it here (tests_require
         # is ignored by current setuptools); without it `colcon test` ran 0 tests.
-        'test': ['pytest'],
+        'test': ['pytest', 'shapely'],
     },
     zip_safe=True,
     maintainer='Seating Planner Maintainers',

@@ -14,6 +14,12 @@ seating_planner:
         # Part frame (origin at the centre of mass), counter-clockwise, flat x0, y0, x1, y1, ...
         points: [-1.0, -1.0, 1.5, -1.0, 1.5, 1.0, -1.0, 1.0]
         max_segments: 1000      # boundaries with more points (segments) are refused
+        # Or the part from a drawing (then kind, points and part.inertia are not used):
+        file: ''                # .dxf or .svg; '': the points above
+        layer: ''               # DXF layer or SVG id of the part; '': every curve
+        units: ''               # mm, cm, m, in, ...; '': the file's own
+        tolerance: 0.0          # chord tolerance of flattened curves [m]; 0: 1e-4 x size
+      density: 0.0              # [kg/m^2] with a drawing: mass = density x area; 0: mass
     time_step: 1.0              # h [s]
     default_fixel_friction: 0.1  # used for a fixel whose friction is NaN [-]
     pusher:

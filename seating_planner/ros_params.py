@@ -69,6 +69,25 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      {'additional_constraints': 'an even number of finite values; a simple, '
                                 'counter-clockwise boundary (at least 3 points for a '
                                 'polygon, 4 for a bspline)'}),
+    ('part.boundary.file', '', ParameterType.PARAMETER_STRING,
+     'DXF or SVG drawing of the part (empty: part.boundary.kind and points). Its outer '
+     'contour is the boundary (curves flattened within part.boundary.tolerance), the part '
+     'frame its area centroid, and the inertia is derived from it (part.inertia is then '
+     'not used); the mass is part.mass, or part.density times the area.',
+     {'additional_constraints': 'an existing .dxf or .svg file (absolute, or relative to '
+                                "the node's working directory)"}),
+    ('part.boundary.layer', '', ParameterType.PARAMETER_STRING,
+     'DXF layer, or SVG id of a path or group, of the part in part.boundary.file '
+     '(empty: every curve of the drawing).', {}),
+    ('part.boundary.units', '', ParameterType.PARAMETER_STRING,
+     "Unit of part.boundary.file (m, cm, mm, um, in, ft, ...); empty: the file's own "
+     '(DXF $INSUNITS, SVG root width).', {}),
+    ('part.boundary.tolerance', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Chord tolerance of the curves of part.boundary.file flattened into the polygon '
+     '[m]; 0: 1e-4 of the outline size.', _range(0.0, 1e3)),
+    ('part.density', 0.0, ParameterType.PARAMETER_DOUBLE,
+     'Areal density of the part [kg/m^2] with part.boundary.file: mass = density x net '
+     'area; 0: part.mass.', _range(0.0, 1e9)),
     ('part.boundary.max_segments', 1000, ParameterType.PARAMETER_INTEGER,
      'Largest accepted number of boundary segments (points of part.boundary.points): the '
      'checks of a boundary and the casting of the fixel rays grow with it.',
@@ -246,19 +265,29 @@ class NodeConfig:
             reason = outside_range(name, value)
             if reason is not None:
                 raise InvalidInputError(reason, field=name)
-        points = np.asarray(values['part.boundary.points'], dtype=float)
-        if points.ndim != 1 or points.size % 2:
-            raise InvalidInputError(
-                f'needs an even number of values (x0, y0, x1, y1, ...), got {points.size}',
-                field='part.boundary.points')
         max_segments = int(values['part.boundary.max_segments'])
-        if points.size // 2 > max_segments:
-            raise InvalidInputError(
-                f'has {points.size // 2} points (segments), more than '
-                f'part.boundary.max_segments ({max_segments})', field='part.boundary.points')
-        check_magnitude(points[np.isfinite(points)], 'part.boundary.points')
-        boundary = Boundary(kind=values['part.boundary.kind'], points=points.reshape(-1, 2))
-        part = Part(mass=values['part.mass'], inertia=values['part.inertia'], boundary=boundary)
+        if values.get('part.boundary.file'):
+            part = _drawn_part(values, max_segments)
+            boundary = part.boundary
+        else:
+            if values.get('part.density', 0.0):
+                raise InvalidInputError('needs part.boundary.file (a drawing of the part)',
+                                        field='part.density')
+            points = np.asarray(values['part.boundary.points'], dtype=float)
+            if points.ndim != 1 or points.size % 2:
+                raise InvalidInputError(
+                    f'needs an even number of values (x0, y0, x1, y1, ...), got {points.size}',
+                    field='part.boundary.points')
+            if points.size // 2 > max_segments:
+                raise InvalidInputError(
+                    f'has {points.size // 2} points (segments), more than '
+                    f'part.boundary.max_segments ({max_segments})',
+                    field='part.boundary.points')
+            check_magnitude(points[np.isfinite(points)], 'part.boundary.points')
+            boundary = Boundary(kind=values['part.boundary.kind'],
+                                points=points.reshape(-1, 2))
+            part = Part(mass=values['part.mass'], inertia=values['part.inertia'],
+                        boundary=boundary)
         time_step = as_scalar(values['time_step'], 'time_step', minimum=0.0, strict=True)
         default_friction = as_scalar(values['default_fixel_friction'], 'default_fixel_friction',
                                      minimum=0.0)
@@ -314,6 +343,25 @@ class NodeConfig:
         return Scenario(problem=problem, pusher=self.pusher, push_region=region,
                         fixels=tuple(fixels), name=NODE_NAME, execution=self.execution,
                         verify=replace(self.verify, time_budget=self.verify_time_budget))
+
+
+def _drawn_part(values: Dict[str, Any], max_segments: int) -> Part:
+    """Return the part of ``part.boundary.file``: its outline, mass and derived inertia."""
+    from seating_planner.cad import read_outline
+    outline = read_outline(values['part.boundary.file'],
+                           layer=values.get('part.boundary.layer') or None,
+                           units=values.get('part.boundary.units') or None,
+                           tolerance=values.get('part.boundary.tolerance') or None)
+    if outline.boundary.n_segments > max_segments:
+        raise InvalidInputError(
+            f'its outline has {outline.boundary.n_segments} segments, more than '
+            f'part.boundary.max_segments ({max_segments}); give a coarser '
+            'part.boundary.tolerance', field='part.boundary.file')
+    density = float(values.get('part.density', 0.0))
+    mass = density * outline.area if density > 0 else values['part.mass']
+    mass = as_scalar(mass, 'part.density' if density > 0 else 'part.mass', minimum=0.0,
+                     strict=True)
+    return Part(mass=mass, inertia=outline.inertia(mass), boundary=outline.boundary)
 
 
 def _pusher(values: Dict[str, Any]) -> PusherConfig:

@@ -408,9 +408,9 @@ def test_each_drawing_plans_as_its_yaml_twin(name, drawing):
     a, b = planner.plan(twin), Planner().plan(cad)
     assert a.status == b.status == 'ok'
     assert len(b.push_points) == len(a.push_points)
-    for p, q in zip(a.push_points[:3], b.push_points[:3]):
-        assert np.linalg.norm(np.subtract(p.position, q.position)) <= tol + 0.01 * 0.5
-        assert np.linalg.norm(np.subtract(p.direction, q.direction)) <= 1e-3
+    for p, q in zip(a.push_points, b.push_points):
+        assert np.linalg.norm(np.subtract(p.position, q.position)) <= tol
+        assert np.linalg.norm(np.subtract(p.direction, q.direction)) <= 1e-9
 
 
 # ------------------------------------------------------------------------- the CLI
