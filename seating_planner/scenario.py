@@ -381,7 +381,7 @@ def _part(data: Any, base: Optional[Path] = None) -> Tuple[Part, Any, Tuple[str,
         typed = as_scalar(inertia, 'part.inertia', minimum=0.0, strict=True)
         drawn = outline.inertia(as_scalar(mass, 'part.mass', minimum=0.0, strict=True))
         if abs(typed - drawn) > INERTIA_CHECK * drawn:
-            notes += (f'part.inertia: {typed:.6g} kg m^2 differs from the outline\'s '
+            notes += (f"part.inertia: {typed:.6g} kg m^2 differs from the outline's "
                       f'{drawn:.6g} (uniform density) by {abs(typed - drawn) / drawn:.1%}; '
                       f'using the typed value',)
     if inertia is None and kind != 'point':

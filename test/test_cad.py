@@ -187,7 +187,7 @@ SVG_PATH = 'M 0 0 L 50 0 A 10 10 0 0 1 60 10 Q 60 40 30 40 C 20 40 0 30 0 20 Z'
 
 
 def _svg_oracle():
-    """The SVG path sampled by the test itself, in SVG coordinates."""
+    """Return the SVG path sampled by the test itself, in SVG coordinates."""
     return np.vstack([[[0, 0]], _arc((50, 10), 10, -math.pi / 2, 0)[:-1],
                       _bernstein([(60, 10), (60, 40), (30, 40)])[:-1],
                       _bernstein([(30, 40), (20, 40), (0, 30), (0, 20)])[:-1]])

@@ -57,7 +57,8 @@ def _svg(width: float, height: float, body: str) -> str:
 
 
 def _svg_pins(pins) -> str:
-    circles = ''.join(f'  <circle cx="{float(c[0])!r}" cy="{-float(c[1])!r}" r="{float(r)!r}"/>\n' for c, r in pins)
+    circles = ''.join(f'  <circle cx="{float(c[0])!r}" cy="{-float(c[1])!r}" '
+                      f'r="{float(r)!r}"/>\n' for c, r in pins)
     return f'<g id="PINS">\n{circles}</g>\n'
 
 

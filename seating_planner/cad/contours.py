@@ -58,8 +58,8 @@ class Loop:
     def describe(self) -> str:
         """Return the names of the loop's entities, for a message."""
         unique = list(dict.fromkeys(self.names))
-        return ', '.join(unique[:3]) + (f' and {len(unique) - 3} more' if len(unique) > 3
-                                         else '')
+        more = f' and {len(unique) - 3} more' if len(unique) > 3 else ''
+        return ', '.join(unique[:3]) + more
 
 
 def _fmt(point: np.ndarray, unit: str) -> str:

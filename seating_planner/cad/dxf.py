@@ -93,8 +93,10 @@ def _polyline_pieces(entity, points, closed: bool, field: str) -> list:
 
 def _spline_pieces(entity, field: str) -> Tuple[list, Optional[np.ndarray]]:
     """
-    Return the Bezier pieces of a SPLINE, and its control points if it is a closed
-    uniform cubic B-spline (the ``bspline`` boundary kind, exactly).
+    Return the Bezier pieces of a SPLINE, and its exact control points or None.
+
+    The control points are returned for a closed uniform cubic B-spline (the
+    ``bspline`` boundary kind represents it exactly).
     """
     try:
         spline = entity.construction_tool()

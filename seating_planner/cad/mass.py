@@ -15,7 +15,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class MassProperties:
-    """
+    r"""
     Area properties of a region, in the units of the curves given.
 
     Attributes
@@ -25,7 +25,7 @@ class MassProperties:
     centroid : numpy.ndarray
         The area centroid (2,).
     polar_moment : float
-        :math:`\\iint |p - c|^2 \\, dA` about the centroid (units^4); the moment of
+        :math:`\iint |p - c|^2 \, dA` about the centroid (units^4); the moment of
         inertia of a uniform part is ``mass / area * polar_moment``.
 
     """

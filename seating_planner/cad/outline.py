@@ -194,6 +194,8 @@ def read_outline(path: Union[str, Path], layer: Optional[str] = None,
     origin : (x, y), optional
         The part frame's origin (the centre of mass) in drawing units; default the
         area centroid.
+    base : pathlib.Path, optional
+        The folder of a relative ``path`` (a scenario file's).
     field : str
         The scenario field named by errors.
 

@@ -111,11 +111,11 @@ class Arc:
         return float(np.linalg.norm(np.stack([self.u, self.v], axis=1), 2))
 
     def flatten(self, tolerance: float) -> np.ndarray:
-        """
+        r"""
         Return a polyline within ``tolerance`` of the arc: its vertices without the last.
 
-        A chord of the unit circle over an angle :math:`\\Delta` departs from it by
-        :math:`1 - \\cos(\\Delta/2)`; the affine map to the ellipse stretches that by
+        A chord of the unit circle over an angle :math:`\Delta` departs from it by
+        :math:`1 - \cos(\Delta/2)`; the affine map to the ellipse stretches that by
         at most its largest radius, so equal angle steps meeting that bound are enough.
         """
         radius = self._axis_norm()
@@ -236,8 +236,8 @@ class Bezier:
             if piece._flat_enough(tolerance):
                 out.append(piece.ctrl[0])
                 if len(out) > MAX_PIECE_VERTICES:
-                    raise FlatteningError(f'needs more than {MAX_PIECE_VERTICES} vertices at '
-                                     'this tolerance')
+                    raise FlatteningError(f'needs more than {MAX_PIECE_VERTICES} '
+                                          'vertices at this tolerance')
                 continue
             left, right = piece.split()
             stack.extend([right, left])

@@ -10,8 +10,8 @@ control points (the ``bspline`` boundary kind, exactly).
 """
 
 import math
-import re
 from pathlib import Path
+import re
 from typing import List, Optional, Tuple
 
 import numpy as np
@@ -155,8 +155,10 @@ def _subpaths(shape, name: str, field: str) -> List[List]:
 
 def uniform_bspline(pieces: List) -> Optional[np.ndarray]:
     """
-    Return the control points of a closed chain of cubic Beziers that is a C2 uniform
-    cubic B-spline (segment ``i`` on control points ``i .. i + 3``), or None.
+    Return the B-spline control points of a closed chain of cubic Beziers, or None.
+
+    The chain must be a C2 uniform cubic B-spline (segment ``i`` on control points
+    ``i .. i + 3``).
     """
     if len(pieces) < 4 or any(not isinstance(p, Bezier) or p.degree != 3 for p in pieces):
         return None
