@@ -36,7 +36,7 @@ MAX_VERTICES = 100000
 SUFFIXES = ('.dxf', '.svg')
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Outline:
     """
     What was read of a part's drawing (lengths in metres, points in the part frame).
@@ -269,7 +269,7 @@ def read_outline(path: Union[str, Path], layer: Optional[str] = None,
                    skipped=tuple(skipped), flip_y=kind == 'svg')
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Pin:
     """
     A pin of the fixture drawing, and the fixel it makes (part frame at the goal, metres).
