@@ -99,10 +99,15 @@ def order_candidates(seated, candidates: Sequence[Candidate],
     With ``jams_last`` false, the held-stable ones in their given order.
     """
     clean, jamming = [], []
+    points, normals, friction = seated
     for i, cand in enumerate(candidates):
+        if not jams_last:       # the jam test is not used: its LPs are not solved either
+            if can_hold(points, normals, friction, held_wrench(cand, wrench_pose)):
+                clean.append(i)
+            continue
         stays, jams = seated_balance(seated, cand, wrench_pose)
         if stays:
-            (jamming if jams and jams_last else clean).append(i)
+            (jamming if jams else clean).append(i)
     return clean + jamming
 
 
@@ -206,7 +211,8 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
     def neighbours(near_of: PushTrial, round_: int) -> List[PushTrial]:
         out = []
         for near in _nearby(boundary, near_of.label[0], REFINE_STEPS[round_], cones):
-            if not known(near) and reaches(near) and seated_balance(seated, near, pose)[0]:
+            if not known(near) and reaches(near) and can_hold(
+                    *seated, held_wrench(near, pose)):
                 out.append(trial(reaches.label(near), None))
         return out
 
