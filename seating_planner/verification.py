@@ -47,6 +47,12 @@ LEAVE_ANGLE = 0.05
 #: Rollouts per candidate in the screening stage (the best ``verify.candidates`` then
 #: get the full number).
 SCREEN_ROLLOUTS = 8
+#: Screening races: a candidate's first RACE_ROLLOUTS screening draws come first, and
+#: only a candidate that seats in at least RACE_MIN_SEATED of them gets the rest of its
+#: screening draws (one that seats in at most 1 of 4 could reach 5 / 8 at best; a push
+#: that seats in 0.9 of all draws is dropped so with probability 0.004).
+RACE_ROLLOUTS = 4
+RACE_MIN_SEATED = 2
 #: At most this many candidates are screened (in the order given).
 MAX_SCREENED = 48
 #: Refinement: rounds of local search after screening, and how many of the best
@@ -621,7 +627,9 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
 
     With more than ``keep`` pushes, each is first screened with
     :data:`SCREEN_ROLLOUTS` rollouts (at most ``max_screened`` pushes, in
-    the order given; the others stay in the run without rollouts).  Then, for
+    the order given; the others stay in the run without rollouts), as a race:
+    only a push that seats in :data:`RACE_MIN_SEATED` of its first
+    :data:`RACE_ROLLOUTS` gets the rest of them.  Then, for
     :data:`REFINE_ROUNDS` rounds, the :data:`REFINE_TOP` best screened pushes
     get their ``neighbours`` screened too (a local search: seat rates change
     within millimetres along a boundary).  Then the ``keep`` best by Wilson
@@ -745,7 +753,14 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
             rank = {id(t): i for i, t in enumerate(trials)}
             return sorted(batch, key=lambda t: rank[id(t)])
 
-        stage(trials[:count], 0, screen)
+        def screen_stage(batch: Sequence[PushTrial]) -> None:
+            first = min(RACE_ROLLOUTS, screen) if screening else screen
+            stage(batch, 0, first)
+            if first < screen:
+                stage([t for t in batch if t.stats.n == first and
+                       t.stats.seated >= RACE_MIN_SEATED], first, screen)
+
+        screen_stage(trials[:count])
         for round_ in range(refine):
             if run.cancelled or run.budget_reached:
                 break
@@ -755,7 +770,7 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
                     continue
                 trials.extend(_as_trial(p, len(trials) + i)
                               for i, p in enumerate(neighbours(trial, round_)))
-            stage(trials[first:], 0, screen)
+            screen_stage(trials[first:])
         if screening and rollouts > screen and not (run.cancelled or run.budget_reached):
             stage(in_order(best(keep, least=screen)), screen, rollouts)
         if confirm and not (run.cancelled or run.budget_reached):
@@ -766,7 +781,8 @@ def verify_pushes(part: Part, fixels: Sequence[Fixel],
             short = [t for t in best(keep) if t.stats.n < rollouts]
             if not short or run.cancelled or run.budget_reached:
                 break
-            stage(in_order(short), screen, rollouts)
+            for n in sorted({t.stats.n for t in short}):   # each from its own last draw
+                stage(in_order([t for t in short if t.stats.n == n]), n, rollouts)
     run.rollouts_done = finished[0]
     for trial, rate in zip(trials, pooled_rates([t.spec for t in trials],
                                                 [t.stats for t in trials], pool_radius)):

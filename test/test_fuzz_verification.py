@@ -50,6 +50,8 @@ def runs(draw):
     screen = draw(st.integers(1, 3))
     return SimpleNamespace(
         constants=dict(MAX_SCREENED=cap, SCREEN_ROLLOUTS=screen,
+                       RACE_ROLLOUTS=draw(st.integers(1, 3)),
+                       RACE_MIN_SEATED=draw(st.integers(0, 2)),
                        REFINE_ROUNDS=draw(st.integers(0, 3)),
                        REFINE_TOP=draw(st.integers(1, 3)),
                        CONFIRM_TOP=draw(st.integers(0, 3))),
@@ -122,7 +124,8 @@ def test_every_trial_keeps_its_own_rollouts(case):
     screening = given_count > case.keep
     screen = min(case.rollouts, case.constants['SCREEN_ROLLOUTS']) if screening \
         else case.rollouts
-    stages = {0, screen, case.rollouts, 2 * case.rollouts}
+    race = min(case.constants['RACE_ROLLOUTS'], screen) if screening else screen
+    stages = {0, race, screen, case.rollouts, 2 * case.rollouts}
     cap = case.constants['MAX_SCREENED']
     for trial in run.trials[cap:given_count] if screening else ():
         assert trial.stats.n == 0        # past the screening cap: never rolled out
