@@ -518,6 +518,16 @@ class MinEffortSolver:
                 iterations=0, residual=residual, warm_started=False,
                 solve_time=time.perf_counter() - start)
         self._x, self._y = x, np.array(res.y, dtype=float)
+        if res.info.status_polish != 1:
+            # Unpolished ADMM iterates stop anywhere within the tolerance, so the answer
+            # would depend on the warm start (on which problems came before): take the
+            # exact solution instead when it is feasible.
+            exact = least_distance_impulse(a_mat, b_vec, mass_matrix)
+            if exact is not None and \
+                    float(np.max(b_vec - a_mat @ exact, initial=0.0)) <= tolerance:
+                x = exact
+                residual = max(0.0, float(np.max(b_vec - a_mat @ x, initial=0.0)))
+                status = f'{status} (unpolished: the exact NNLS solution)'
         x.setflags(write=False)
         return MinEffortResult(
             impulse=x, cost=float(x @ m_inv @ x), status=status,

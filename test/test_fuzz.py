@@ -769,6 +769,10 @@ def double_parameters(draw) -> ParameterCase:
     else:
         value = draw(hostile_floats)
     valid = low <= value <= high
+    if valid and name == 'part.density' and value != 0.0:
+        # a density needs the outline of a drawing (part.boundary.file), which the base
+        # configuration has not: the node refuses it and says why
+        return ParameterCase(((name, value),), False, ('part.density: needs part.boundary.file',))
     return ParameterCase(((name, value),), valid, () if valid else (f'Parameter {name} out of '
                                                                     'range',))
 

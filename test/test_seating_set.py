@@ -231,6 +231,27 @@ def test_min_effort_matches_active_set_enumeration_and_warm_start():
     assert warm[:3] == [False, True, True]
 
 
+def test_an_unpolished_osqp_answer_is_replaced_by_the_exact_one(monkeypatch):
+    # OSQP's unpolished iterates stop anywhere within its tolerance, so they depend on the
+    # warm start: the answer must not (a node's replans would differ from a cold plan)
+    import osqp
+    solve = osqp.OSQP.solve
+
+    problem = example2(gaps=(0.10, 0.05, 0.20), velocity=(0.05, -0.02, 0.01))
+    s = compute_seating_set(problem).seating_set
+    inward = np.asarray(s.A, dtype=float).sum(axis=0)   # A p >= b still holds along it
+
+    def rough(self, *args, **kwargs):
+        res = solve(self, *args, **kwargs)
+        res.info.status_polish = -1
+        res.x[:] = res.x + 1e-4 * inward / np.linalg.norm(inward)
+        return res
+    monkeypatch.setattr(osqp.OSQP, 'solve', rough)
+    effort = MinEffortSolver().solve(s, build_model(problem).M)
+    np.testing.assert_allclose(effort.impulse, _brute_force_min_effort(s.A, s.b), atol=1e-9)
+    assert 'unpolished' in effort.status
+
+
 def _brute_force_min_effort(a_mat, b_vec):
     """Minimise |p|^2 (M = I) over A p >= b by trying every active set."""
     import itertools
