@@ -1,6 +1,8 @@
 """
 Command line: ``seating-planner plan SCENARIO.yaml [--json] [--plot FILE.png]``.
 
+``seating-planner design DESIGN.yaml`` places the fixels (:mod:`seating_planner.design`).
+
 ``seating-planner import DRAWING`` shows what a DXF or SVG drawing gives (outline,
 holes, pins, mass properties) before a scenario uses it.
 
@@ -217,6 +219,10 @@ def _build_parser() -> argparse.ArgumentParser:
                           help='mujoco engine, verified push: simulate the push again, one '
                           'rollout at a time, on each perturbed start its claimed rate was '
                           'measured on, and compare (exit code 4 when they differ)')
+    from seating_planner.design.command import add_arguments
+    add_arguments(sub.add_parser(
+        'design', help='place the fixels: search a plate for fixtures that one verified '
+        'push seats (doc/fixture_design.md)'))
     import_p = sub.add_parser(
         'import', help='read a part (and pins) from a DXF or SVG drawing and show what was read')
     import_p.add_argument('drawing', help='the .dxf or .svg file')
@@ -437,6 +443,9 @@ def main(argv: Optional[List[str]] = None) -> int:
 
 def _main(argv: Optional[List[str]]) -> int:
     args = _build_parser().parse_args(argv)
+    if args.command == 'design':
+        from seating_planner.design.command import run
+        return run(args)
     if args.command in ('verify', 'import'):
         try:
             return verify(args) if args.command == 'verify' else import_drawing(args)
