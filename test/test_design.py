@@ -230,3 +230,30 @@ def test_ray_and_process_pool_rank_identically_and_the_json_plans():
     assert list(top.position) == claim['position'] and list(top.direction) == \
         claim['direction']
     assert (top.success_rate, top.rollouts) == (claim['success_rate'], claim['rollouts'])
+
+
+@pytest.mark.slow
+def test_l_bracket_round_tip_design_seats_in_the_independent_oracle(tmp_path):
+    import sys
+    sys.path.insert(0, str(ROOT / 'test'))
+    import mujoco_oracle
+    import yaml
+    doc = load_design(DESIGNS / 'l_bracket.yaml')
+    doc['design'].update(screen=2, verify_top=1)
+    assert doc['pusher']['tip']['shape'] == 'round'
+    engine = make_engine('process', 2)
+    try:
+        result = design_fixtures(doc, engine)
+    finally:
+        engine.close()
+    best = result.designs[0]
+    assert best['status'] == 'ok', best['message']
+    top = best['push_points'][0]
+    path = tmp_path / 'design.yaml'
+    path.write_text(yaml.safe_dump(best['scenario']))
+    size = max(abs(v) for p in doc['part']['boundary']['points'] for v in p)
+    rate = mujoco_oracle.seat_rate_tip(
+        path, top['position'], top['direction'], float(np.linalg.norm(top['force'])),
+        {'shape': 'round', 'radius': 0.01 * size}, rollouts=64,
+        pusher_friction_uncertainty=doc['verify']['pusher_friction_uncertainty'])
+    assert top['success_rate'] >= 0.9 and rate >= 0.9, (top, rate)

@@ -1,11 +1,12 @@
 """
-``seating-planner design DESIGN.yaml [--json] [--plot FILE.png] [--engine E] [--workers N]
-[--ray-address ADDR]``.
+The ``seating-planner design`` subcommand.
 
-Prints the ranked fixtures (or one JSON document, :mod:`.report`), one progress line per
-stage on stderr.  Exit codes: 0 when the best fixture's top push is robust (its plan's
-status is ``ok``), 3 when fixtures were verified but none is robust, 5 when no fixture
-survived to verification, 2 bad input (one line on stderr naming the field).
+``seating-planner design DESIGN.yaml [--json] [--plot FILE.png] [--engine E] [--workers N]
+[--ray-address ADDR]`` prints the ranked fixtures (or one JSON document, :mod:`.report`),
+and one progress line per stage on stderr.  Exit codes: 0 when the best fixture's top
+push is robust (its plan's status is ``ok``), 3 when fixtures were verified but none is
+robust, 5 when no fixture survived to verification, 2 bad input (one line on stderr
+naming the field).
 """
 
 import argparse

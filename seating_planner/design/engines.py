@@ -17,6 +17,7 @@ are identical on every engine for a seed.
 """
 
 import concurrent.futures
+import logging
 import multiprocessing
 import os
 from pathlib import Path
@@ -85,7 +86,7 @@ class RayEngine:
         import ray
         if not ray.is_initialized():
             kwargs = {'include_dashboard': False, 'log_to_driver': False,
-                      'ignore_reinit_error': True}
+                      'ignore_reinit_error': True, 'logging_level': logging.WARNING}
             if self.address:
                 package = Path(__file__).resolve().parents[1]
                 kwargs.update(address=self.address, runtime_env={'py_modules': [str(package)]})

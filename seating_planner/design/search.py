@@ -40,17 +40,16 @@ from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 from seating_planner import Boundary, ScenarioError
-import yaml
-
 from seating_planner.design.engines import SerialEngine
 from seating_planner.design.enumerate import count_sets, fixel_sets, locates, overlapping
 from seating_planner.design.sites import admissible_sites, Site
 from seating_planner.design.spec import DesignSpec, parse_design
 from seating_planner.design.tasks import fixture_doc, one_step_chunk, verify_fixture
+import yaml
 
 #: Order in which rejection reasons are reported.
-REJECTIONS = ('pins_overlap', 'degenerate', 'blocks_start', 'no_seating_set', 'not_stable', 'no_reachable_push', 'jams',
-              'not_robust', 'outranked', 'not_screened')
+REJECTIONS = ('pins_overlap', 'degenerate', 'blocks_start', 'no_seating_set', 'not_stable',
+              'no_reachable_push', 'jams', 'not_robust', 'outranked', 'not_screened')
 #: Fixtures listed per rejection reason.
 EXAMPLES = 5
 #: Wilson z of the 95 % bounds.
@@ -302,7 +301,8 @@ def design_fixtures(doc: dict, engine=None,
             best = _best(screen[row['fixture']])
             if best['success_upper'] < leader:
                 _reject(rejected, 'outranked', f'screen upper bound {best["success_upper"]:.2f}'
-                        f' below the leader\'s lower bound {leader:.2f}', ids_of[row['fixture']])
+                        f' below the lower bound {leader:.2f} of the leader',
+                        ids_of[row['fixture']])
             elif len(chosen) < spec.verify_top:
                 chosen.append(row)
             else:
