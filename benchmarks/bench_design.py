@@ -7,7 +7,8 @@ a Markdown table (fixtures per second in the one-step stage and in MuJoCo, each 
 time, the total) and checks that the three rankings are identical.  ``--oracle`` rolls the
 top design's top push out 64 times in the independent oracle (``test/mujoco_oracle.py``).
 ``--resolution`` prints how the search grows with the plate's resolution (the L-bracket on
-pitches 0.25, 0.125, 0.0625 m; sites, fixel sets and the stages up to the one-step model).
+pitches 0.25, 0.125, 0.0833 m; sites, fixel sets and the stages up to the one-step model;
+1 process only up to 0.125 m).
 ``--quick`` screens 2 fixtures and verifies 1 (the table of doc/benchmarks.md says which).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_design.py [--quick] [--oracle]
@@ -121,19 +122,19 @@ def resolution_table(args) -> None:
           f'1 process [s] | {args.workers} processes [s] | fixtures/s ({args.workers} proc.) |')
     print('|---|---|---|---|---|---|---|---|---|')
     base = load_design(ROOT / 'config' / 'designs' / 'l_bracket.yaml')
-    for pitch in (0.25, 0.125, 0.0625):
+    for pitch in (0.25, 0.125, 0.25 / 3):
         doc = copy.deepcopy(base)
         plate = doc['design']['plate']
         plate['pitch'] = pitch
         plate['extent'] = [[-1.05, -0.8], [1.55, 1.3]]    # the holes stay on the 0.25 grid
         plate['tolerance'] = 0.005
-        doc['design']['screen'] = 0
-        times = {}
-        for name in ('serial', 'process'):
+        doc['design'].update(screen=0, max_fixtures=100000)
+        times = {'serial': float('nan')}
+        for name in ('serial', 'process') if pitch >= 0.125 else ('process',):
             result, wall = run(doc, name, 1 if name == 'serial' else args.workers)
             times[name] = wall
         st = result.stages
-        print(f'| {pitch:g} | {st["holes"]["holes"]} | {st["holes"]["sites"]} | '
+        print(f'| {pitch:.4g} | {st["holes"]["holes"]} | {st["holes"]["sites"]} | '
               f'{st["fixel_sets"]} | {st["located"]} | {st["one_step_passed"]} | '
               f'{times["serial"]:.1f} | {times["process"]:.1f} | '
               f'{st["located"] / times["process"]:.0f} |', flush=True)

@@ -2,7 +2,8 @@
 A picture per design: the part at the goal, the plate's holes, the pins, the push and tip.
 
 One panel per verified design (at most :data:`MAX_PANELS`), best first.  Each shows the
-outline at the goal pose (the fixture frame), the plate's holes near the part as dots, the
+outline at the goal pose (the fixture frame, filled) and at the start pose (dashed: the
+push point lies on it), the plate's holes near the part as dots, the
 admissible sites as rings, the design's pins as discs of the radius that touches with
 their contact normals, the top push's line with the tip where it first touches the part at
 the goal (a disc, or the plate's face), and in the title the push's seat rate.  Drawn by
@@ -42,6 +43,10 @@ def _panel(ax, result, design, scale: float) -> None:
         ax.plot(holes[near, 0], holes[near, 1], '.', color='0.75', ms=2, zorder=1)
     ax.fill(outline[:, 0], outline[:, 1], color='#c6dbef', zorder=2)
     ax.plot(outline[:, 0], outline[:, 1], color='#08519c', lw=1.2, zorder=3)
+    pose = np.asarray(design['scenario']['part']['pose'], dtype=float)
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    start = outline @ np.array([[c, s], [-s, c]]) + pose[:2]
+    ax.plot(start[:, 0], start[:, 1], '--', color='#6baed6', lw=0.8, zorder=3)
     for site in result.sites:
         ax.add_patch(Circle(site.hole, site.radius, fill=False, color='0.55', lw=0.5,
                             zorder=3))
@@ -56,7 +61,7 @@ def _panel(ax, result, design, scale: float) -> None:
         top = design['push_points'][0]
         p, d = np.asarray(top['position']), np.asarray(top['direction'])
         shape, size = _tip(design['scenario'], scale)
-        start = p - 0.45 * scale * d
+        start = p - 0.2 * scale * d
         ax.annotate('', xy=p, xytext=start, zorder=6,
                     arrowprops=dict(arrowstyle='-|>', color='purple', lw=1.5))
         if shape == 'round':
