@@ -193,8 +193,20 @@ def test_cli_bad_input_one_line(tmp_path, capsys):
 
 
 def _small_run_doc():
-    """Return the square with a small MuJoCo search: 2 screened, 1 verified in full."""
-    return square_doc(screen=2, verify_top=1, screen_rollouts=4)
+    """
+    Return the shipped rectangle on 5 allowed sites: 2 fixtures screened, 1 verified in full.
+
+    The sites are the shipped fixture's pins (radius 0.05, 1 um off the outline) and two
+    alternatives; 8 rollouts a push, 2 pushes confirmed.
+    """
+    doc = load_design(DESIGNS / 'rectangle_fixels.yaml')
+    doc['verify'].update(rollouts=8, candidates=2)
+    doc['design'] = {'fixels': 3, 'friction': 0.1, 'screen': 2, 'screen_rollouts': 4,
+                     'verify_top': 1,
+                     'sites': {'pin_radius': 0.05, 'points': [
+                         [-1.05, 0.0], [0.0, -1.05], [1.0, -1.05], [-1.05, 0.5],
+                         [0.5, -1.05]]}}
+    return doc
 
 
 @pytest.mark.slow

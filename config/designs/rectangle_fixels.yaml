@@ -42,8 +42,8 @@ design:
   plate:
     pitch: 0.25
     pin_radius: 0.05
-    extent: [[-1.3, -1.3], [1.8, 1.3]]     # holes at -1.3 + 0.25 i, -1.3 + 0.25 j
+    extent: [[-1.05, -1.05], [1.7, 1.3]]   # holes at -1.05 + 0.25 i, -1.05 + 0.25 j
     tolerance: 0.005
-  screen: 4                     # fixtures screened in MuJoCo
-  screen_rollouts: 4             # rollouts per push in the screen
+  screen: 6                     # fixtures screened in MuJoCo
+  screen_rollouts: 8            # rollouts per push in the screen
   verify_top: 2                 # fixtures verified with verify: above

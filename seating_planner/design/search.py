@@ -15,8 +15,10 @@ The staged fixture search (:func:`design_fixtures`), cheapest test first.
    ``1 +`` the smallest distance between two contacts over the part size (spread pins
    resist pose errors), then by fixture id.
 4. **Screen** (:func:`.tasks.verify_fixture`, seconds a fixture): the ``design.screen``
-   best get the library's verified plan with ``design.screen_rollouts`` rollouts per push
-   (the tip's own candidates, the jamming and holding tests of the library).  Rejected:
+   best, skipping any that shares two pins with one already taken (near-duplicates differ
+   by one pin a pitch apart, and rate alike), get the library's verified plan with
+   ``design.screen_rollouts`` rollouts per push (the tip's own candidates, the jamming and
+   holding tests of the library).  Rejected:
    ``no_reachable_push`` (no tip line reaches a push), ``jams`` / ``not_robust`` (the best
    push seats in less than half its rollouts; jams when its commonest failure is a jam).
 5. **Race**: rollouts go only where they can still change the ranking.  A screened
@@ -255,10 +257,17 @@ def design_fixtures(doc: dict, engine=None,
 
     # Stage 4: the MuJoCo screen of the best by one-step score.
     t2 = time.perf_counter()
-    screened, rest = passed[:spec.screen], passed[spec.screen:]
+    screened, rest = [], []
+    for row in passed:       # the best by score, no two sharing more than one pin
+        ids = set(ids_of[row['fixture']])
+        if len(screened) < spec.screen and \
+                all(len(ids & set(ids_of[r['fixture']])) < 2 for r in screened):
+            screened.append(row)
+        else:
+            rest.append(row)
     for row in rest:
-        _reject(rejected, 'not_screened', f'one-step score below the {spec.screen} screened',
-                ids_of[row['fixture']])
+        _reject(rejected, 'not_screened', f'below the {spec.screen} screened by one-step score '
+                f'(or two pins shared with a better one)', ids_of[row['fixture']])
     docs = {}
     for row in passed:
         fid = row['fixture']
