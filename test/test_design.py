@@ -197,11 +197,11 @@ def _small_run_doc():
     Return the shipped rectangle on 5 allowed sites: 2 fixtures screened, 1 verified in full.
 
     The sites are the shipped fixture's pins (radius 0.05, 1 um off the outline) and two
-    alternatives; 8 rollouts a push, 2 pushes confirmed.
+    alternatives; 2 rollouts a push (the figures are poor, the test is of their identity).
     """
     doc = load_design(DESIGNS / 'rectangle_fixels.yaml')
-    doc['verify'].update(rollouts=8, candidates=2)
-    doc['design'] = {'fixels': 3, 'friction': 0.1, 'screen': 2, 'screen_rollouts': 4,
+    doc['verify'].update(rollouts=2, candidates=1)
+    doc['design'] = {'fixels': 3, 'friction': 0.1, 'screen': 2, 'screen_rollouts': 2,
                      'verify_top': 1,
                      'sites': {'pin_radius': 0.05, 'points': [
                          [-1.05, 0.0], [0.0, -1.05], [1.0, -1.05], [-1.05, 0.5],

@@ -44,6 +44,6 @@ design:
     pin_radius: 0.05
     extent: [[-1.05, -1.05], [1.7, 1.3]]   # holes at -1.05 + 0.25 i, -1.05 + 0.25 j
     tolerance: 0.005
-  screen: 6                     # fixtures screened in MuJoCo
+  screen: 8                     # fixtures screened in MuJoCo
   screen_rollouts: 8            # rollouts per push in the screen
-  verify_top: 2                 # fixtures verified with verify: above
+  verify_top: 4                 # fixtures verified with verify: above
