@@ -269,3 +269,21 @@ def test_l_bracket_round_tip_design_seats_in_the_independent_oracle(tmp_path):
         {'shape': 'round', 'radius': 0.01 * size}, rollouts=64,
         pusher_friction_uncertainty=doc['verify']['pusher_friction_uncertainty'])
     assert top['success_rate'] >= 0.9 and rate >= 0.9, (top, rate)
+
+
+def test_engine_choice_and_fallback(monkeypatch):
+    from seating_planner import InvalidInputError
+    from seating_planner.design import engines
+    monkeypatch.setattr(engines, 'ray_available', lambda: False)
+    assert make_engine('auto').name == 'process'      # no Ray: the process pool
+    with pytest.raises(InvalidInputError) as err:
+        make_engine('ray')
+    assert err.value.field == 'engine'
+    with pytest.raises(InvalidInputError) as err:
+        make_engine('process', address='auto')
+    assert err.value.field == 'engine'
+    with pytest.raises(InvalidInputError) as err:
+        make_engine('spark')
+    assert err.value.field == 'engine'
+    monkeypatch.setattr(engines, 'ray_available', lambda: True)
+    assert make_engine('auto').name == 'ray'          # not started until used
