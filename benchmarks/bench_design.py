@@ -28,6 +28,7 @@ import numpy as np
 from seating_planner.design.engines import make_engine
 from seating_planner.design.report import ranking
 from seating_planner.design.search import design_fixtures, load_design
+from seating_planner.design.tasks import one_step_chunk
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,8 +61,8 @@ def run(doc: dict, engine_name: str, workers: int):
     """Return the design result of ``doc`` on an engine, and its wall time [s]."""
     engine = make_engine(engine_name, workers)
     try:
-        if engine_name == 'ray':
-            engine.map(abs, [0])        # start Ray before the clock (its start is ~10 s)
+        if engine_name == 'ray':        # start Ray and its workers before the clock (~10 s)
+            engine.map(one_step_chunk, [({}, [])] * workers)
         start = time.perf_counter()
         result = design_fixtures(copy.deepcopy(doc), engine)
         return result, time.perf_counter() - start
