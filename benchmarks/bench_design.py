@@ -7,8 +7,8 @@ a Markdown table (fixtures per second in the one-step stage and in MuJoCo, each 
 time, the total) and checks that the three rankings are identical.  ``--oracle`` rolls the
 top design's top push out 64 times in the independent oracle (``test/mujoco_oracle.py``).
 ``--resolution`` prints how the search grows with the plate's resolution (the L-bracket on
-pitches 0.25, 0.125, 0.0833 m; sites, fixel sets and the stages up to the one-step model;
-1 process only up to 0.125 m).
+pitches 0.25, 0.125, 0.0833 m with pins of radius 0.025 m; sites, fixel sets and the
+stages up to the one-step model; 1 process only up to 0.125 m).
 ``--quick`` screens 2 fixtures and verifies 1 (the table of doc/benchmarks.md says which).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_design.py [--quick] [--oracle]
@@ -126,8 +126,9 @@ def resolution_table(args) -> None:
     for pitch in (0.25, 0.125, 0.25 / 3):
         doc = copy.deepcopy(base)
         plate = doc['design']['plate']
-        plate['pitch'] = pitch
-        plate['extent'] = [[-1.05, -0.8], [1.55, 1.3]]    # the holes stay on the 0.25 grid
+        plate['pitch'] = pitch          # pins of radius 0.025 fit every pitch; a hole lies
+        plate['pin_radius'] = 0.025     # 0.025 from the left and bottom faces on each
+        plate['extent'] = [[-1.025, -0.775], [1.575, 1.325]]
         plate['tolerance'] = 0.005
         doc['design'].update(screen=0, max_fixtures=100000)
         times = {'serial': float('nan')}

@@ -8,7 +8,9 @@ are identical on every engine for a seed.
 
 - ``serial``: one process (the reference, and what the tests compare against).
 - ``process``: :class:`concurrent.futures.ProcessPoolExecutor` with ``spawn`` workers
-  (``workers``, default the CPU count).
+  (``workers``, default the CPU count), each with single-threaded BLAS and OpenMP (as Ray
+  sets its one-CPU workers): two workers of multi-threaded BLAS on two cores fight, and
+  the one-step stage ran slower on 2 processes than on 1.
 - ``ray``: Ray tasks of one CPU each.  ``ray.init()`` starts a local Ray with ``workers``
   CPUs (default: all), or connects to a cluster at ``address`` (``ray://head:10001`` or
   ``auto``); on a cluster the package is shipped to the workers as a ``py_modules``
@@ -26,6 +28,15 @@ from typing import Any, Callable, List, Optional, Sequence
 from seating_planner import InvalidInputError
 
 ENGINES = ('auto', 'ray', 'process', 'serial')
+
+#: Set in every process-pool worker before numpy loads (as Ray does for its workers).
+THREAD_VARIABLES = ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS')
+
+
+def _single_threaded() -> None:
+    """Make a fresh worker's BLAS and OpenMP single-threaded (unless the user set them)."""
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, '1')
 
 
 class SerialEngine:
@@ -59,7 +70,8 @@ class ProcessEngine:
             return []
         if self._pool is None:
             self._pool = concurrent.futures.ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context('spawn'))
+                max_workers=self.workers, mp_context=multiprocessing.get_context('spawn'),
+                initializer=_single_threaded)
         return list(self._pool.map(function, tasks))
 
     def close(self) -> None:
