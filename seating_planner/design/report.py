@@ -48,8 +48,7 @@ def design_to_dict(result) -> dict:
     """Return the JSON document of a :class:`seating_planner.design.DesignResult`."""
     return _clean({
         'name': result.name,
-        'design': result.spec.to_dict() if result.spec.source == 'plate' else
-        {k: v for k, v in result.spec.to_dict().items()},
+        'design': result.spec.to_dict(),
         'designs': result.designs,
         'rejected': result.rejected,
         'sites': [{'hole': s.hole, 'radius': s.radius, 'contact': s.contact,
