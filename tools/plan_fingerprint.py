@@ -4,8 +4,9 @@ Print a bit-for-bit fingerprint of the plan of every shipped scenario.
 One line per scenario file: the SHA-256 of the plan's whole result (every push
 point field, the status, the message, the impulse-set arrays; floats by their
 ``repr``, arrays by dtype, shape and bytes), its status and the number of pushes.
-Wall times (``timings``, ``elapsed``, ``solve_time``) are left out, and the time budgets are lifted (set to None) so that
-the result does not depend on the machine's load.  Two runs of the same code
+Wall times (``timings``, ``elapsed``, ``solve_time``) are left out, and the
+time budgets are lifted (set to None), so that the result does not depend on
+the machine's load.  Two runs of the same code
 print the same lines; compare them before and after a refactoring::
 
     .venv/bin/python tools/plan_fingerprint.py > /tmp/before.txt
