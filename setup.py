@@ -29,7 +29,7 @@ setup(
     python_requires='>=3.11',
     install_requires=['numpy', 'scipy', 'osqp', 'PyYAML', 'ezdxf', 'svgelements'],
     extras_require={
-        'verify': ['pymunk', 'mujoco'],
+        'verify': ['mujoco'],
         'plot': ['matplotlib'],
         # colcon runs pytest only for a package that declares it here (tests_require
         # is ignored by current setuptools); without it `colcon test` ran 0 tests.
@@ -43,7 +43,7 @@ setup(
     entry_points={
         'console_scripts': [
             'seating-planner = seating_planner.cli:main',
-            'seating_planner_node = seating_planner.ros_node:main',
+            'seating_planner_node = seating_planner.ros.node:main',
         ],
     },
 )

@@ -30,10 +30,10 @@ import sys
 import time
 
 import numpy as np
-from seating_planner.push_region import compute_push_region, sample_push_region
-from seating_planner.ranking import rank_push_points
+from seating_planner.pushing.push_region import compute_push_region, sample_push_region
+from seating_planner.pushing.ranking import rank_push_points
 from seating_planner.scenario import load_scenario
-from seating_planner.seating_set import compute_seating_set
+from seating_planner.sets.seating_set import compute_seating_set
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 30

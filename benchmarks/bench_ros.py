@@ -72,8 +72,8 @@ def serve_trigger(params_file: Path, scenario: Optional[Path]) -> int:
     """
     from rclpy.executors import ExternalShutdownException
     from seating_planner.planner import Planner
-    from seating_planner.ros_node import spin
-    from seating_planner.ros_params import DEFAULTS, NodeConfig
+    from seating_planner.ros.node import spin
+    from seating_planner.ros.params import DEFAULTS, NodeConfig
     if scenario is not None:
         use_scenario(scenario, params_file.parent)
     config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})
@@ -298,7 +298,7 @@ def wake_penalty(params_file: Path, plans: int = 300, pause: float = 0.003) -> t
     Returns ``(back to back, after sleep, after busy-wait, pause)``.
     """
     from seating_planner.planner import Planner
-    from seating_planner.ros_params import DEFAULTS, NodeConfig
+    from seating_planner.ros.params import DEFAULTS, NodeConfig
     config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})
     planner = Planner(frictional_stability=False)
 

@@ -11,9 +11,9 @@ import platform
 import timeit
 
 import numpy as np
-from seating_planner.model import build_model, Contact, Part, Problem
-from seating_planner.seating_set import compute_seating_set, MinEffortSolver
-from seating_planner.simulation import simulate_step
+from seating_planner.dynamics.model import build_model, Contact, Part, Problem
+from seating_planner.dynamics.one_step import simulate_step
+from seating_planner.sets.seating_set import compute_seating_set, MinEffortSolver
 
 
 def example2(gaps=(0.10, 0.05, 0.20)) -> Problem:

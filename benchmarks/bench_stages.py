@@ -40,7 +40,7 @@ import msg_adapters as ma  # noqa: E402
 import numpy as np  # noqa: E402
 import ros_helpers as rh  # noqa: E402
 from seating_planner.planner import Planner  # noqa: E402
-from seating_planner.ros_params import DEFAULTS, NodeConfig  # noqa: E402
+from seating_planner.ros.params import DEFAULTS, NodeConfig  # noqa: E402
 from seating_planner_interfaces.srv import PlanSeating  # noqa: E402
 
 STAGES = ('messages in', 'limits, model, sets', 'least-effort QP',

@@ -23,11 +23,11 @@ from pathlib import Path
 import platform
 import time
 
+from seating_planner.execution.tip import TipConfig
+from seating_planner.execution.verification import verify_pushes
+from seating_planner.execution.verified_plan import push_spec, scenario_tip
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario, PusherConfig, VerifyConfig
-from seating_planner.tip import TipConfig
-from seating_planner.verification import verify_pushes
-from seating_planner.verified_plan import push_spec, scenario_tip
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')

@@ -21,10 +21,10 @@ import platform
 import time
 
 import numpy as np
+from seating_planner.execution.verification import verify_pushes
+from seating_planner.execution.verified_plan import push_spec
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario
-from seating_planner.verification import verify_pushes
-from seating_planner.verified_plan import push_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')

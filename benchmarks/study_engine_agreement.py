@@ -2,7 +2,7 @@
 Study how often multistep and MuJoCo agree, push by push, on held candidate pushes.
 
 For each shipped scenario with fixels, every candidate of
-``seating_planner.candidates.generate_candidates`` (seeded by the ranked
+``seating_planner.pushing.candidates.generate_candidates`` (seeded by the ranked
 pushes) is held from the nominal start in MuJoCo (``verification.RolloutEngine``,
 one rollout, nominal friction) and in ``multistep`` with the fixel's and with
 the part surface's contact normal; prints the outcomes and the agreement on
@@ -21,13 +21,13 @@ import platform
 import time
 
 import numpy as np
-from seating_planner.candidates import generate_candidates
-from seating_planner.jamming import can_hold, contacts_at, held_wrench
-from seating_planner.multistep import fixel_state, simulate_multistep
-from seating_planner.planner import Planner
-from seating_planner.scenario import load_scenario
-from seating_planner.verification import (
+from seating_planner.dynamics.rigid_multistep import fixel_state, simulate_multistep
+from seating_planner.execution.jamming import can_hold, contacts_at, held_wrench
+from seating_planner.execution.verification import (
     hold_force, HOLD_TIME_SCALE, LEAVE_ANGLE, LEAVE_RTOL, PushSpec, REST_RTOL, RolloutEngine)
+from seating_planner.planner import Planner
+from seating_planner.pushing.candidates import generate_candidates
+from seating_planner.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ('rectangle_fixels', 'curved_bspline', 'l_bracket')

@@ -2,7 +2,7 @@
 Study how well the static jamming test predicts the outcome of held pushes.
 
 For each shipped scenario with fixels and each candidate push, the static
-prediction of ``seating_planner.jamming`` (jam: a proper subset of the
+prediction of ``seating_planner.execution.jamming`` (jam: a proper subset of the
 contacts holds the held wrench; seat: only all of them do; escape: not even
 all of them) at the seated contacts and at the start contacts, against the
 held-push outcome in MuJoCo and in ``multistep`` (the outcomes of
@@ -19,9 +19,9 @@ from pathlib import Path
 import platform
 
 import numpy as np
-from seating_planner.candidates import Candidate
-from seating_planner.jamming import (
+from seating_planner.execution.jamming import (
     can_hold, contacts_at, held_wrench, jam_friction_share, jamming_subset)
+from seating_planner.pushing.candidates import Candidate
 from seating_planner.scenario import load_scenario
 from study_engine_agreement import outcomes_for, ROOT, SCENARIOS
 

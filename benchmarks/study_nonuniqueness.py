@@ -6,15 +6,15 @@ For every scenario in ``config/scenarios/*.yaml`` with contacts or fixels:
 * **Ambiguity.**  Impulses are sampled uniformly in the box
   ``apex + [-R, R]^d`` around the apex of the seating set S, kept when they
   lie in S (rejection sampling), and classified with
-  :func:`seating_planner.nonuniqueness.classify_impulse`: the fraction that is
+  :func:`seating_planner.sets.nonuniqueness.classify_impulse`: the fraction that is
   ambiguous (some LCP solution seats the part, another does not) is printed
   for ``R = 5 max|apex|`` and ``R = 50 max|apex|``.  Along each ranked push
   (when the scenario has a boundary and the push ranking is available) the
   certain sub-intervals of the magnitude are printed.
 * **Fidelity** (scenarios with a boundary, a planar body): for impulses
   sampled the same way (small box), the fraction that seats the part at time
-  h in the multi-step simulation (N sub-steps, contacts recomputed) and in
-  pymunk, for a constant push ``p_ext / h`` and for a blow at the start; and
+  h in the rigid multi-step simulation (N sub-steps, contacts recomputed), for
+  a constant push ``p_ext / h`` and for a blow at the start; and
   the same for the ranked pushes' recommended impulses and for multiples of
   the least-effort impulse.
 
@@ -34,13 +34,13 @@ import time
 from typing import List, Optional
 
 import numpy as np
+from seating_planner.dynamics.model import build_model, Contact, Part, Problem
+from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_multistep
 from seating_planner.errors import SeatingPlannerError
-from seating_planner.model import build_model, Contact, Part, Problem
-from seating_planner.multistep import fixels_from_problem, simulate_multistep
-from seating_planner.nonuniqueness import (
-    all_lcp_solutions, certain_intervals, classify_impulse, mode_table)
 from seating_planner.scenario import load_scenario
-from seating_planner.seating_set import compute_seating_set
+from seating_planner.sets.nonuniqueness import (
+    all_lcp_solutions, certain_intervals, classify_impulse, mode_table)
+from seating_planner.sets.seating_set import compute_seating_set
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / 'config' / 'scenarios'
@@ -56,14 +56,9 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    try:
-        import pymunk
-        engine = f'pymunk {pymunk.version}'
-    except ImportError:
-        engine = 'pymunk absent'
     return (f'{datetime.datetime.now().isoformat(timespec="minutes")}, {cpu}, '
             f'{os.cpu_count()} cores, Python {platform.python_version()}, '
-            f'numpy {np.__version__}, {engine}')
+            f'numpy {np.__version__}')
 
 
 def sample_set(s, radius: float, count: int, rng: np.random.Generator,
@@ -130,8 +125,8 @@ def ranked_pushes(scenario, seating) -> list:
     if part.boundary is None or part.kind != 'body':
         return []
     try:
-        from seating_planner.push_region import compute_push_region
-        from seating_planner.ranking import rank_push_points
+        from seating_planner.pushing.push_region import compute_push_region
+        from seating_planner.pushing.ranking import rank_push_points
     except ImportError:
         return []
     target = seating.seating_set
@@ -149,18 +144,10 @@ def push_wrench(point, pose) -> np.ndarray:
     return np.array([d[0], d[1], r[0] * d[1] - r[1] * d[0]])
 
 
-def end_gaps(part, fixels, p, h, substeps, profile) -> tuple:
-    """Return the largest end gap [m] in the multi-step simulation and in pymunk (or None)."""
-    def worst(gaps):
-        return float(np.max(np.where(np.isnan(gaps), np.inf, gaps)))
-
-    multi = worst(simulate_multistep(part, fixels, p, h, substeps, profile=profile).final_gaps)
-    try:
-        from seating_planner.verify_engine import simulate_pymunk
-        engine = worst(simulate_pymunk(part, fixels, p, h, steps=2000, profile=profile).gaps)
-    except ImportError:
-        engine = None
-    return multi, engine
+def end_gaps(part, fixels, p, h, substeps, profile) -> float:
+    """Return the largest end gap [m] in the multi-step simulation."""
+    gaps = simulate_multistep(part, fixels, p, h, substeps, profile=profile).final_gaps
+    return float(np.max(np.where(np.isnan(gaps), np.inf, gaps)))
 
 
 def fraction(values) -> str:
@@ -172,16 +159,10 @@ def fraction(values) -> str:
 
 
 def fidelity_line(label: str, gaps: list, size: float) -> str:
-    """Format the seated fractions of (multi-step, pymunk) end gaps at two tolerances."""
+    """Format the seated fractions of multi-step end gaps at two tolerances."""
     tight, loose = 1e-4 * size, 1e-2 * size
-    multi = [g[0] for g in gaps]
-    engine = [g[1] for g in gaps]
-    agree = [(a <= tight) == (b <= tight) for a, b in gaps if b is not None]
-    return (f'    {label}: multi-step seats {fraction([g <= tight for g in multi])} '
-            f'[within 1e-2 x size: {fraction([g <= loose for g in multi])}], pymunk seats '
-            f'{fraction([None if g is None else g <= tight for g in engine])} '
-            f'[{fraction([None if g is None else g <= loose for g in engine])}], '
-            f'agree {fraction(agree)}')
+    return (f'    {label}: multi-step seats {fraction([g <= tight for g in gaps])} '
+            f'[within 1e-2 x size: {fraction([g <= loose for g in gaps])}]')
 
 
 def study_scenario(path: Path, args, rng: np.random.Generator) -> None:
@@ -228,7 +209,7 @@ def study_scenario(path: Path, args, rng: np.random.Generator) -> None:
     part_size = float(part.boundary.scale)
     impulses = sample_set(s, 5.0 * size, args.fidelity, rng)
     print(f'  fidelity: seated at time h = every gap <= 1e-4 x part size '
-          f'({1e-4 * part_size:.3g} m); multi-step N = {args.substeps}, pymunk 2000 steps')
+          f'({1e-4 * part_size:.3g} m); multi-step N = {args.substeps}')
     print(f'   {len(impulses)} impulses uniform in S within apex +- {5 * size:.4g}:')
     for profile in ('constant', 'impulse'):
         start = time.perf_counter()
@@ -252,9 +233,9 @@ def study_scenario(path: Path, args, rng: np.random.Generator) -> None:
     row = []
     for factor in (0.0, 1.0, 2.0, 4.0, 8.0, 16.0):
         p = apex + factor * np.linalg.norm(apex) * mean
-        multi, engine = end_gaps(part, fixels, p, h, args.substeps, 'constant')
-        row.append(f'{factor:g}: {multi:.2g}/{"n/a" if engine is None else f"{engine:.2g}"}')
-    print('   largest end gap [m] (multi-step/pymunk), constant push, for apex + f |apex| g '
+        multi = end_gaps(part, fixels, p, h, args.substeps, 'constant')
+        row.append(f'{factor:g}: {multi:.2g}')
+    print('   largest end gap [m] (multi-step), constant push, for apex + f |apex| g '
           '(g the mean generator direction): ' + ', '.join(row))
     if pushes:
         print(f'   {len(pushes[:args.pushes])} ranked pushes (recommended impulse):')

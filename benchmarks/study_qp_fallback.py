@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / 'test'))
 import numpy as np  # noqa: E402
 from problems import example2_fixel_problem  # noqa: E402
 from seating_planner.errors import SeatingPlannerError, SolverError  # noqa: E402
-from seating_planner.seating_set import (  # noqa: E402
+from seating_planner.sets.seating_set import (  # noqa: E402
     compute_seating_set, least_distance_impulse, MinEffortSolver)
 
 

@@ -4,7 +4,7 @@ Study which ranked pushes seat the part in time-resolved simulation.
 For each shipped scenario with a boundary, with and without
 ``push_region.require_stability``, the planner checks its ranked pushes in the
 multi-step simulator (``push_region.simulate_substeps``, a constant force
-over h); the pushes that seat are then run in pymunk as an independent check.
+over h).  MuJoCo's view of the same pushes: ``study_engine_agreement.py``.
 Prints the counts and the planning time with the machine and date.  Run with
 ``.venv/bin/python benchmarks/study_simulated_pushes.py`` (about a minute).
 """
@@ -17,7 +17,6 @@ import time
 
 from seating_planner.planner import Planner
 from seating_planner.scenario import scenario_from_dict
-from seating_planner.verify_engine import simulate_pymunk
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,12 +39,9 @@ def main() -> None:
             result = Planner().plan(scenario)
             elapsed = time.perf_counter() - start
             seats = [p for p in result.push_points if p.simulated == 'seats']
-            engine = sum(simulate_pymunk(scenario.problem.part, scenario.fixels,
-                                         p.simulated_impulse, scenario.problem.time_step)
-                         .seated for p in seats)
             print(f'{name:<17} {"stable" if stability else "seating":<8} '
                   f'{result.status:<15} multi-step seats {len(seats):2d}/'
-                  f'{len(result.push_points):2d}; pymunk seats {engine}/{len(seats)} of those; '
+                  f'{len(result.push_points):2d}; '
                   f'plan {elapsed:.2f} s')
 
 

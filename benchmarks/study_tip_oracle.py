@@ -25,10 +25,10 @@ import tempfile
 import time
 
 import numpy as np
+from seating_planner.execution.verification import verify_pushes
+from seating_planner.execution.verified_plan import push_spec, scenario_tip
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario, scenario_from_dict
-from seating_planner.verification import verify_pushes
-from seating_planner.verified_plan import push_spec, scenario_tip
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]

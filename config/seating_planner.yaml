@@ -1,4 +1,4 @@
-# Parameters of the seating_planner node (declared in seating_planner/ros_params.py).
+# Parameters of the seating_planner node (declared in seating_planner/ros/params.py).
 # Defaults: the paper's Example 2 (a 2.5 m x 2 m rectangle, unit mass and inertia).
 # Start it with:  .venv/bin/seating_planner_node --ros-args --params-file config/seating_planner.yaml
 # (or `make run`).  Every value can be changed at run time; an invalid value is refused

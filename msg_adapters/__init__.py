@@ -3,8 +3,8 @@ Conversions between seating_planner types and seating_planner_interfaces message
 
 Pure functions, no business logic: the ROS node converts its inputs with these,
 calls the library once, and converts the answer back.  The library itself
-never imports ROS; this package, ``seating_planner.ros_node`` and
-``seating_planner.ros_params`` (the parameter messages) are the only places that do.
+never imports ROS; this package, ``seating_planner.ros.node`` and
+``seating_planner.ros.params`` (the parameter messages) are the only places that do.
 """
 
 from .fixels import fixel_array_to_msg, fixel_from_msg, fixel_to_msg, fixels_from_msgs

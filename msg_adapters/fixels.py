@@ -1,9 +1,9 @@
 """
-Fixels: ``seating_planner_interfaces/Fixel`` <-> :class:`seating_planner.model.Fixel`.
+Fixels: ``seating_planner_interfaces/Fixel`` <-> :class:`seating_planner.dynamics.model.Fixel`.
 
 A fixel message carries a 3-D point and normal in the fixture frame; the part
 moves in the plane z = 0, so the normal's z component must vanish (within
-:data:`seating_planner.model.UNIT_TOLERANCE`) and the position's z is checked
+:data:`seating_planner.dynamics.model.UNIT_TOLERANCE`) and the position's z is checked
 for finiteness and otherwise ignored.  The library validates the rest (unit
 normal within tolerance, friction >= 0) and names the field at fault.
 
@@ -18,8 +18,8 @@ import math
 import struct
 from typing import Optional, Sequence, Tuple
 
+from seating_planner.dynamics.model import Fixel, UNIT_TOLERANCE
 from seating_planner.errors import InvalidInputError
-from seating_planner.model import Fixel, UNIT_TOLERANCE
 from seating_planner_interfaces.msg import Fixel as FixelMsg
 from seating_planner_interfaces.msg import FixelArray
 
@@ -40,7 +40,7 @@ def fixel_from_msg(msg: FixelMsg, name: str = 'fixel',
 
     Returns
     -------
-    seating_planner.model.Fixel
+    seating_planner.dynamics.model.Fixel
 
     Raises
     ------

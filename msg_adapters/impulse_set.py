@@ -1,5 +1,5 @@
 """
-Impulse sets: ``ImpulseSet`` messages <-> :class:`seating_planner.polyhedra.ImpulseSet`.
+Impulse sets: ``ImpulseSet`` messages <-> :class:`seating_planner.sets.polyhedra.ImpulseSet`.
 
 Matrices travel as flat row-major ``float64[]`` arrays with 3 columns
 (impulse x [N s], impulse y [N s], angular impulse [N m s]).  ``apex`` is
@@ -13,7 +13,7 @@ from typing import Optional
 
 import numpy as np
 from seating_planner.errors import InvalidInputError
-from seating_planner.polyhedra import ImpulseSet
+from seating_planner.sets.polyhedra import ImpulseSet
 from seating_planner_interfaces.msg import ImpulseSet as ImpulseSetMsg
 
 from ._arrays import from_array, to_double_array
@@ -28,7 +28,7 @@ def impulse_set_to_msg(impulse_set: Optional[ImpulseSet],
 
     Parameters
     ----------
-    impulse_set : seating_planner.polyhedra.ImpulseSet or None
+    impulse_set : seating_planner.sets.polyhedra.ImpulseSet or None
         A set in 3-D impulse space; None (not computed) is sent as an empty set.
     msg : seating_planner_interfaces.msg.ImpulseSet, optional
         Filled in place when given.
@@ -85,7 +85,7 @@ def impulse_set_from_msg(msg: ImpulseSetMsg, name: str = 'impulse_set') -> Impul
 
     Returns
     -------
-    seating_planner.polyhedra.ImpulseSet
+    seating_planner.sets.polyhedra.ImpulseSet
         With read-only copies of the arrays.
 
     Raises

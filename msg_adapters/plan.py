@@ -17,7 +17,7 @@ from typing import Tuple
 import numpy as np
 from seating_planner.errors import (
     DegenerateFixtureError, InvalidInputError, NoPushRegionError, SeatingPlannerError)
-from seating_planner.polyhedra import ImpulseSet
+from seating_planner.sets.polyhedra import ImpulseSet
 from seating_planner_interfaces.msg import SeatingPlan
 
 from .impulse_set import empty_impulse_set_msg, impulse_set_from_msg, impulse_set_to_msg
@@ -55,7 +55,7 @@ class PlanFields:
     ----------
     status : int
     message : str
-    seating_set, stable_seating_set : seating_planner.polyhedra.ImpulseSet
+    seating_set, stable_seating_set : seating_planner.sets.polyhedra.ImpulseSet
     min_effort_impulse : numpy.ndarray
         ``(3,)``.
     push_points : tuple of PushPointFields

@@ -1,5 +1,5 @@
 """
-Verification progress: :class:`seating_planner.verification.VerifyProgress` -> action feedback.
+Verification progress: :class:`~seating_planner.execution.verification.VerifyProgress` -> feedback.
 
 The library reports after every batch of rollouts; the node publishes each
 report as a ``PlanVerifiedPushes`` feedback message (``elapsed`` is the

@@ -115,7 +115,7 @@ def push_point_to_msg(point: Any, msg: Optional[PushPointMsg] = None) -> PushPoi
         ``(3,)``, ``certainty``, ``certain_min_impulse``, ``certain_max_impulse``,
         and the verification fields ``execution``, ``force`` ``(2,)`` [N],
         ``hold_time``, ``success_rate``, ``success_lower``, ``rollouts``,
-        ``outcome`` and ``source`` (:class:`seating_planner.ranking.PushPoint`).
+        ``outcome`` and ``source`` (:class:`seating_planner.pushing.ranking.PushPoint`).
     msg : seating_planner_interfaces.msg.PushPoint, optional
         Filled in place when given.
 

@@ -17,10 +17,10 @@ from typing import Any, List, Optional
 
 import numpy as np
 
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import SeatingPlannerError
+from seating_planner.input.scenario import load_scenario
 from seating_planner.planner import Planner, PlanResult
-from seating_planner.scenario import load_scenario
-from seating_planner.simulation import simulate_step
 
 PROG = 'seating-planner'
 
@@ -237,7 +237,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def import_drawing(args: argparse.Namespace) -> int:
     """Run ``seating-planner import``: print what the drawing gives; returns the exit code."""
-    from seating_planner.cad import read_outline, read_pins
+    from seating_planner.input.cad import read_outline, read_pins
     outline = read_outline(args.drawing, layer=args.layer, units=args.units,
                            tolerance=args.tolerance)
     pins = read_pins(args.drawing, args.pins, outline, units=args.units) if args.pins else []
@@ -298,7 +298,7 @@ def drawing_to_dict(outline, pins, density: Optional[float]) -> dict:
 def verify(args: argparse.Namespace) -> int:
     """Run ``seating-planner verify``; returns the exit code (0 seated, 3 not seated)."""
     from seating_planner.errors import InvalidInputError
-    from seating_planner.multistep import fixels_from_problem, simulate_multistep
+    from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_multistep
     scenario = load_scenario(args.scenario)
     _warn(scenario)
     problem = scenario.problem
@@ -338,9 +338,9 @@ def verify(args: argparse.Namespace) -> int:
 def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     """``seating-planner verify --engine mujoco``: one push from the start pose, in MuJoCo."""
     from seating_planner.errors import InvalidInputError
-    from seating_planner.multistep import fixel_state
-    from seating_planner.verification import describe_failure, simulate_push
-    from seating_planner.verified_plan import push_spec, scenario_tip
+    from seating_planner.dynamics.rigid_multistep import fixel_state
+    from seating_planner.execution.verification import describe_failure, simulate_push
+    from seating_planner.execution.verified_plan import push_spec, scenario_tip
     part = scenario.problem.part
     mode = scenario.execution.mode
     size = float(part.boundary.scale)
@@ -406,8 +406,8 @@ def _claim_lines(scenario, push) -> List[str]:
 
 def _replay(scenario, fixels, spec, n: int, tol: float) -> int:
     """Return how many of the first ``n`` perturbed starts seat ``spec``, one run each."""
-    from seating_planner.verification import draw_perturbations, simulate_push
-    from seating_planner.verified_plan import scenario_tip
+    from seating_planner.execution.verification import draw_perturbations, simulate_push
+    from seating_planner.execution.verified_plan import scenario_tip
     part, v = scenario.problem.part, scenario.verify
     draws = draw_perturbations(part, fixels, n, v.pose_uncertainty, v.friction_uncertainty,
                                v.seed, scenario.pusher.friction, v.pusher_friction_uncertainty)

@@ -4,7 +4,7 @@ The whole plan for one scenario: seating set, stable set, least-effort impulse, 
 :class:`Planner` keeps warm-start state between calls (the OSQP workspace of the
 least-effort problem, and the last push-region subdivision, which is
 re-certified in one batch at the next pose before the level-by-level search
-runs: see :func:`seating_planner.push_region.compute_push_region`), so a node
+runs: see :func:`seating_planner.pushing.push_region.compute_push_region`), so a node
 that replans on every new pose reuses it.  Warm and cold plans are equal.
 Logging is injected: pass any object with ``debug``/``info``/``warning``
 methods (a :mod:`logging` logger, or an rclpy logger); the library never
@@ -26,13 +26,13 @@ import time
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
-from seating_planner.model import build_model, DiscreteModel, Problem
-from seating_planner.multistep import fixels_from_problem, simulate_pushes
-from seating_planner.nonuniqueness import certain_intervals, certain_range, classify_impulse
-from seating_planner.push_region import compute_push_region, PushRegionResult, target_cone
-from seating_planner.ranking import PushPoint, rank_push_points
-from seating_planner.scenario import check_limits, Scenario
-from seating_planner.seating_set import (
+from seating_planner.dynamics.model import build_model, DiscreteModel, Problem
+from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_pushes
+from seating_planner.input.scenario import check_limits, Scenario
+from seating_planner.pushing.push_region import compute_push_region, PushRegionResult, target_cone
+from seating_planner.pushing.ranking import PushPoint, rank_push_points
+from seating_planner.sets.nonuniqueness import certain_intervals, certain_range, classify_impulse
+from seating_planner.sets.seating_set import (
     compute_seating_set, MinEffortResult, MinEffortSolver, SeatingSetResult)
 
 
@@ -69,7 +69,7 @@ class PlanResult:
         may be unchecked.
     verified : bool
         The pushes were verified in time-resolved physics under uncertainty
-        (``scenario.verify.rollouts > 0``; :mod:`seating_planner.verified_plan`).
+        (``scenario.verify.rollouts > 0``; :mod:`seating_planner.execution.verified_plan`).
     verification_cancelled : bool
         ``should_stop`` returned True during verification: a partial result.
 
@@ -129,7 +129,7 @@ class Planner:
             A validated scenario.
         progress : callable, optional
             With verification (``scenario.verify.rollouts > 0``), called with a
-            :class:`seating_planner.verification.VerifyProgress` after every
+            :class:`seating_planner.execution.verification.VerifyProgress` after every
             batch of rollouts, in the calling thread.
         should_stop : callable, optional
             Polled between batches of rollouts; True stops the verification at
@@ -143,7 +143,7 @@ class Planner:
         ------
         SeatingPlannerError
             A subclass naming what is wrong (degenerate fixture, solver failure,
-            values out of the ranges of :func:`seating_planner.scenario.check_limits`...).
+            values out of the ranges of :func:`seating_planner.input.scenario.check_limits`...).
 
         """
         start = time.perf_counter()
@@ -205,7 +205,7 @@ class Planner:
             if scenario.verify.rollouts > 0 and not _deadline_passed(deadline):
                 verified = True
                 t_verify = time.perf_counter()
-                from seating_planner.verified_plan import verify_plan
+                from seating_planner.execution.verified_plan import verify_plan
                 fixels = scenario.fixels or fixels_from_problem(problem)
                 outcome = verify_plan(scenario, points, fixels, progress=progress,
                                       should_stop=should_stop, deadline=deadline)
@@ -278,7 +278,7 @@ def check_certainty(problem: Problem, points: Sequence[PushPoint],
     Check ranked pushes against every LCP solution; certain pushes first.
 
     For each push the recommended impulse is classified
-    (:func:`seating_planner.nonuniqueness.classify_impulse`) and the
+    (:func:`seating_planner.sets.nonuniqueness.classify_impulse`) and the
     magnitudes at which the push is certain are found on
     ``[min_impulse, max_impulse]`` (:func:`certain_intervals`, grid of
     ``n_grid`` values and bisection).  The order is: certain pushes by score,
@@ -331,5 +331,6 @@ def plan(scenario: Scenario, logger: Optional[Any] = None) -> PlanResult:
 
 
 #: ``status`` is ``'no_robust_push'`` when no verified push reaches this success_lower
-#: (the same value as :data:`seating_planner.verification.ROBUST_LOWER`, without the import).
+#: (the same value as :data:`seating_planner.execution.verification.ROBUST_LOWER`,
+#: without the import).
 ROBUST_LOWER = 0.5

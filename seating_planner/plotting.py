@@ -257,7 +257,7 @@ def _draw_tip_lines(ax, result: PlanResult, placed: list) -> None:
     """Draw the robot's tip at its start and its line, for the best verified pushes."""
     if not result.verified or result.scenario.problem.part.boundary is None:
         return
-    from seating_planner.verified_plan import push_line, scenario_tip
+    from seating_planner.execution.verified_plan import push_line, scenario_tip
     tip = scenario_tip(result.scenario)
     if tip is None:
         return
@@ -288,7 +288,7 @@ def animate_motion(scenario, fixels, push, motion, path: Union[str, Path],
     push : PushPoint
         The push, drawn as an arrow at the part's current pose.
     motion : MultiStepResult
-        From :func:`seating_planner.multistep.simulate_multistep`.
+        From :func:`seating_planner.dynamics.rigid_multistep.simulate_multistep`.
     path : str or pathlib.Path
         Output file (GIF, written with Pillow).
     frames : int

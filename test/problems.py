@@ -6,7 +6,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 import numpy as np
 
-from seating_planner.model import build_model, Contact, Part, Problem
+from seating_planner.dynamics.model import build_model, Contact, Part, Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / 'config' / 'scenarios'
@@ -103,7 +103,7 @@ def example2_fixel_problem(pose=(0.1, 0.05, 0.1), friction: float = 0.1) -> Prob
     paper's (0.10, 0.05, 0.20).
     """
     from seating_planner.geometry import Boundary
-    from seating_planner.model import Fixel, problem_from_fixels
+    from seating_planner.dynamics.model import Fixel, problem_from_fixels
 
     boundary = Boundary('polygon', np.array(EXAMPLE2_RECTANGLE))
     part = Part(mass=1.0, inertia=1.0, pose=pose, boundary=boundary)
@@ -150,7 +150,7 @@ def egg_fixel_problem(pose=(0.06, 0.04, 0.05), friction: float = 0.1) -> Problem
     underside near x = -0.8 and x = 0.8 with the curve's inward normal there.
     Mass 1 kg, inertia of a uniform lamina of that mass.
     """
-    from seating_planner.model import Fixel, problem_from_fixels
+    from seating_planner.dynamics.model import Fixel, problem_from_fixels
 
     boundary = egg_boundary()
     area, _, polar = _polygon_moments(boundary.polyline(256)[:-1])
@@ -174,7 +174,7 @@ def l_bracket_fixel_problem(pose=(0.02, 0.1, -0.04), friction: float = 0.1) -> P
     (1, 0)), and on the bottom edge near both ends (normal (0, 1)).
     """
     from seating_planner.geometry import Boundary
-    from seating_planner.model import Fixel, problem_from_fixels
+    from seating_planner.dynamics.model import Fixel, problem_from_fixels
 
     raw = np.array(L_BRACKET)
     area, centroid, polar = _polygon_moments(raw)
@@ -214,7 +214,7 @@ RECTANGLE_POSE = (0.1, 0.05, 0.02)
 def rectangle_fixture(pose=RECTANGLE_POSE, mu: float = 0.1, velocity=(0.0, 0.0, 0.0)):
     """Return ``(part, fixels)``: the Example 2 rectangle at ``pose`` and its fixels."""
     from seating_planner.geometry import Boundary
-    from seating_planner.model import Fixel
+    from seating_planner.dynamics.model import Fixel
 
     part = Part(mass=1.0, inertia=1.0, velocity=velocity, pose=pose,
                 boundary=Boundary('polygon', RECTANGLE))

@@ -28,11 +28,11 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from seating_planner.dynamics.model import Fixel, Part, problem_from_fixels
 from seating_planner.errors import SeatingPlannerError
 from seating_planner.geometry import Boundary
-from seating_planner.model import Fixel, Part, problem_from_fixels
 from seating_planner.planner import Planner
-from seating_planner.ros_params import read_params_file
+from seating_planner.ros.params import read_params_file
 from seating_planner.scenario import PusherConfig, PushRegionConfig, Scenario
 from seating_planner_interfaces.msg import FixelArray
 import yaml

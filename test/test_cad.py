@@ -14,9 +14,9 @@ import ezdxf
 import numpy as np
 from problems import ROOT, SCENARIOS
 import pytest
-from seating_planner.cad import read_outline, read_pins
 from seating_planner.cli import main
 from seating_planner.errors import GeometryError, ScenarioError
+from seating_planner.input.cad import read_outline, read_pins
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario, scenario_from_dict
 import shapely

@@ -1,14 +1,14 @@
-"""Tests of the held-push candidates (seating_planner.candidates) against known geometry."""
+"""Tests of the held-push candidates (seating_planner.pushing.candidates) on known geometry."""
 
 import math
 
 import numpy as np
 from problems import SCENARIOS
 import pytest
-from seating_planner.candidates import Candidate, generate_candidates
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import Boundary
 from seating_planner.planner import Planner
+from seating_planner.pushing.candidates import Candidate, generate_candidates
 from seating_planner.scenario import load_scenario
 
 RECT = Boundary('polygon', [[-1.0, -1.0], [1.5, -1.0], [1.5, 1.0], [-1.0, 1.0]])

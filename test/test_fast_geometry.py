@@ -19,11 +19,11 @@ from problems import (
     egg_fixel_problem, example1, example2, example2_fixel_problem, EXAMPLE2_RECTANGLE,
     l_bracket_fixel_problem)
 import pytest
+from seating_planner.dynamics.model import (
+    build_model, Contact, Fixel, Part, Problem, problem_from_fixels)
 from seating_planner.errors import GeometryError, InvalidInputError
 from seating_planner.geometry import bezier_eval, Boundary, fixel_contacts, raycast
 from seating_planner.geometry.frames import cross2
-from seating_planner.model import (
-    build_model, Contact, Fixel, Part, Problem, problem_from_fixels)
 from seating_planner.scenario import check_fixels, check_limits, Scenario
 
 CAST_FIELDS = ('hit', 'distance', 'segment', 'tau', 'crossings', 'on_line', 'tolerance')

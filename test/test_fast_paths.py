@@ -23,12 +23,12 @@ from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 from seating_planner.errors import DegenerateFixtureError
 from seating_planner.geometry import bezier_derivative_ctrl, bezier_eval, gauss_arc_lengths
-from seating_planner.polyhedra import cone_facets, ImpulseSet, TOL
-from seating_planner.push_region import ArcLengthTable, compute_push_region, target_cone
-from seating_planner.ranking import (
+from seating_planner.pushing.push_region import ArcLengthTable, compute_push_region, target_cone
+from seating_planner.pushing.ranking import (
     _candidates, _margin_bound, _ranked_point, _ray_test, _runs, _select, GRID_POINTS, PushPoint,
     rank_push_points)
-from seating_planner.seating_set import compute_seating_set
+from seating_planner.sets.polyhedra import cone_facets, ImpulseSet, TOL
+from seating_planner.sets.seating_set import compute_seating_set
 
 # ----------------------------------------------------------------------------------------------
 # Reference implementations (one row, one subset, one candidate at a time)
@@ -338,7 +338,7 @@ def test_select_matches_the_reference():
 
 @pytest.mark.parametrize('name', ['rectangle', 'egg', 'l_bracket'])
 def test_prebuilt_cone_and_memoised_candidates_give_the_same_points(name):
-    from seating_planner import ranking
+    from seating_planner.pushing import ranking
     part, target, region = _case(name)
     ranking._pose_free_candidates.cache_clear()
     plain = rank_push_points(part.boundary, part.pose, target, region, 0.1, 10)
@@ -537,7 +537,7 @@ def test_arc_length_table_matches_separate_evaluations(name):
 
 @pytest.mark.parametrize('memo_pieces', [0, 10 ** 6])
 def test_both_candidate_memos_give_the_built_candidates(monkeypatch, memo_pieces):
-    from seating_planner import ranking
+    from seating_planner.pushing import ranking
     part, _, region = _case('egg')
     monkeypatch.setattr(ranking, 'MEMO_PIECES', memo_pieces)
     ranking._pose_free_candidates.cache_clear()

@@ -15,14 +15,14 @@ import math
 import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
 import pytest
-from seating_planner import polyhedra, rows as row_ops, seating_set
+from seating_planner.dynamics.model import build_model
 from seating_planner.errors import DegenerateFixtureError
-from seating_planner.model import build_model
-from seating_planner.polyhedra import ImpulseSet
-from seating_planner.push_region import cones
-from seating_planner.rows import (
+from seating_planner.pushing.push_region import cones
+from seating_planner.sets import polyhedra, rows as row_ops, seating_set
+from seating_planner.sets.polyhedra import ImpulseSet
+from seating_planner.sets.rows import (
     dedupe_rows, first_rows_broadcast, normalised_rows, singular_value_bounds)
-from seating_planner.seating_set import _paper_form, check_fixture, compute_seating_set
+from seating_planner.sets.seating_set import _paper_form, check_fixture, compute_seating_set
 from test_fast_paths import _random_h, KINDS
 
 
@@ -296,7 +296,7 @@ def test_set_rows_normalise_as_the_plain_formulas():
 
 def test_contact_jacobians_are_the_stacked_rows():
     from seating_planner.geometry import cross2
-    from seating_planner.model import contact_jacobians, rot90
+    from seating_planner.dynamics.model import contact_jacobians, rot90
     rng = np.random.default_rng(3)
     for nc in (1, 2, 3, 5):
         for _ in range(200):
@@ -315,8 +315,9 @@ def test_contact_jacobians_are_the_stacked_rows():
 def test_memoised_boundary_check_refuses_every_time():
     from seating_planner.errors import InvalidInputError
     from seating_planner.geometry import Boundary
-    from seating_planner.model import Part
-    from seating_planner.validation import check_part, MAX_MAGNITUDE
+    from seating_planner.dynamics.model import Part
+    from seating_planner.checks import MAX_MAGNITUDE
+    from seating_planner.input.validation import check_part
     square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
     far = [[x * 2.0 * MAX_MAGNITUDE, y] for x, y in square]
     for _ in range(2):

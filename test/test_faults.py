@@ -30,8 +30,8 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
 import ros_helpers as rh
 from rosgraph_msgs.msg import Clock
-from seating_planner.ros_node import SeatingPlannerNode
-from seating_planner.ros_params import MIN_RESOLUTION
+from seating_planner.ros.node import SeatingPlannerNode
+from seating_planner.ros.params import MIN_RESOLUTION
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
 from test_fuzz import assert_same_answer, library_answer, pose7

@@ -59,11 +59,11 @@ from rclpy.qos import QoSProfile
 from rclpy.time import Duration
 import ros_helpers as rh
 from seating_planner import cli
+from seating_planner.dynamics.model import UNIT_TOLERANCE
 from seating_planner.errors import DegenerateFixtureError, SeatingPlannerError, SolverError
-from seating_planner.model import UNIT_TOLERANCE
 from seating_planner.planner import Planner
-from seating_planner.ros_node import SeatingPlannerNode
-from seating_planner.ros_params import DEFAULTS, MIN_RESOLUTION, PARAMETERS
+from seating_planner.ros.node import SeatingPlannerNode
+from seating_planner.ros.params import DEFAULTS, MIN_RESOLUTION, PARAMETERS
 from seating_planner.scenario import MAX_FRICTION, MAX_MAGNITUDE, scenario_from_dict
 from seating_planner_interfaces.msg import Fixel as FixelMsg
 from seating_planner_interfaces.msg import FixelArray

@@ -18,12 +18,12 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from problems import SCENARIOS
 import pytest
-from seating_planner import verification
+from seating_planner.execution import verification
+from seating_planner.execution.verification import (
+    draw_perturbations, hold_force, PushSpec, simulate_push, verify_pushes)
+from seating_planner.execution.verified_plan import push_spec
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario
-from seating_planner.verification import (
-    draw_perturbations, hold_force, PushSpec, simulate_push, verify_pushes)
-from seating_planner.verified_plan import push_spec
 
 SETTINGS = dict(derandomize=True, deadline=None, database=None, print_blob=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -1,4 +1,4 @@
-"""Tests of the static jamming test (seating_planner.jamming): known answers and an NNLS oracle."""
+"""Tests of the static jamming test (seating_planner.execution.jamming): known answers, NNLS."""
 
 import itertools
 import math
@@ -9,10 +9,10 @@ import numpy as np
 from problems import EXAMPLE2_NORMALS, EXAMPLE2_POINTS, SCENARIOS
 import pytest
 from scipy.optimize import nnls
-from seating_planner.candidates import Candidate
 from seating_planner.errors import InvalidInputError
-from seating_planner.jamming import (
+from seating_planner.execution.jamming import (
     can_hold, held_wrench, jam_friction_share, jamming_subset, predict_jam)
+from seating_planner.pushing.candidates import Candidate
 from seating_planner.scenario import load_scenario
 
 

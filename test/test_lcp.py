@@ -1,4 +1,4 @@
-"""Tests of the Lemke LCP solver in :mod:`seating_planner.lcp`."""
+"""Tests of the Lemke LCP solver in :mod:`seating_planner.dynamics.lcp`."""
 
 import itertools
 import timeit
@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 
+from seating_planner.dynamics.lcp import LCPResult, solve_lcp
 from seating_planner.errors import InvalidInputError
-from seating_planner.lcp import LCPResult, solve_lcp
 
 COTTLE_B = np.array([[0.0, -1.0, 2.0], [2.0, 0.0, -2.0], [-1.0, 1.0, 0.0]])
 COTTLE_b = np.array([-3.0, 6.0, -1.0])
@@ -328,7 +328,7 @@ def test_unverified_when_tolerance_unreachable():
 
 def test_bad_refinement_falls_back_to_tableau(monkeypatch):
     # If the re-solve of the basic system were wrong, the tableau answer must be kept.
-    from seating_planner import lcp
+    from seating_planner.dynamics import lcp
     monkeypatch.setattr(lcp, '_refine', lambda B, b, basis: np.full(b.shape, 7.0))
     result = lcp.solve_lcp(COTTLE_B, COTTLE_b)
     assert_lcp_solution(result, COTTLE_B, COTTLE_b)

@@ -10,16 +10,16 @@ from geometry_msgs.msg import Pose, PoseStamped
 import msg_adapters as ma
 import numpy as np
 import pytest
+from seating_planner.dynamics.model import Fixel, Part, problem_from_fixels
 from seating_planner.errors import (
     DegenerateFixtureError, GeometryError, InvalidInputError, NoPushRegionError, ScenarioError,
     SeatingPlannerError, SolverError)
 from seating_planner.geometry import Boundary
-from seating_planner.model import Fixel, Part, problem_from_fixels
 from seating_planner.planner import Planner
-from seating_planner.polyhedra import ImpulseSet
-from seating_planner.push_region import RegionPiece as LibraryPiece
-from seating_planner.ranking import PushPoint
+from seating_planner.pushing.push_region import RegionPiece as LibraryPiece
+from seating_planner.pushing.ranking import PushPoint
 from seating_planner.scenario import load_scenario, Scenario
+from seating_planner.sets.polyhedra import ImpulseSet
 from seating_planner_interfaces.msg import Fixel as FixelMsg
 from seating_planner_interfaces.msg import ImpulseSet as ImpulseSetMsg
 from seating_planner_interfaces.msg import SeatingPlan
@@ -592,7 +592,7 @@ def test_markers_after_an_error():
 # --------------------------------------------------------------------------- progress
 
 def test_progress_to_feedback():
-    from seating_planner.verification import VerifyProgress
+    from seating_planner.execution.verification import VerifyProgress
     none_yet = ma.progress_to_feedback(VerifyProgress(candidates_checked=0, candidates_total=20,
                                                       rollouts_done=6, rollouts_total=380,
                                                       best=None))

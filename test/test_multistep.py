@@ -1,16 +1,16 @@
-"""Multi-step simulation with live contacts, and the pymunk cross-check."""
+"""Multi-step simulation with live contacts."""
 
 import numpy as np
 from problems import example2, rectangle_fixture, SCENARIOS
 import pytest
+from seating_planner.dynamics.model import build_model, Fixel, Part, problem_from_fixels
+from seating_planner.dynamics.one_step import simulate_step
+from seating_planner.dynamics.rigid_multistep import (
+    fixel_state, fixels_from_problem, lcp_matrices, simulate_multistep)
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import Boundary
-from seating_planner.model import build_model, Fixel, Part, problem_from_fixels
-from seating_planner.multistep import (
-    fixel_state, fixels_from_problem, lcp_matrices, simulate_multistep)
 from seating_planner.scenario import load_scenario
-from seating_planner.seating_set import compute_seating_set, MinEffortSolver
-from seating_planner.simulation import simulate_step
+from seating_planner.sets.seating_set import compute_seating_set, MinEffortSolver
 
 
 def rectangle_setup():
@@ -143,52 +143,6 @@ def test_invalid_arguments_are_rejected():
         simulate_multistep(Part(1.0, None, (0.0, 0.0), 'point'), fixels, (0, 0), 1.0, 5)
     with pytest.raises(InvalidInputError):
         simulate_multistep(part, [], (0, 0, 0), 1.0, 5)
-
-
-# ------------------------------------------------------------------------------ pymunk
-
-def test_pymunk_agrees_on_clearly_inside_and_outside_impulses():
-    pytest.importorskip('pymunk')
-    from seating_planner.verify_engine import simulate_pymunk
-
-    part, fixels, _, _, s, least = rectangle_setup()
-    inside = interior_impulses(s, least) + [s.apex + np.array([3.0, 3.0, 3.0]) @ s.generators]
-    agree = 0
-    for p in inside:
-        engine = simulate_pymunk(part, fixels, p, 1.0, steps=1000)
-        agree += int(engine.seated)
-    fraction = agree / len(inside)
-    print(f'pymunk seats {agree} of {len(inside)} clearly-inside impulses ({fraction:.0%})')
-    assert fraction >= 0.75
-    for p in [np.array([1.0, 1.0, 0.0]), -5.0 * s.apex]:
-        assert not simulate_pymunk(part, fixels, p, 1.0, steps=500).seated
-    # pymunk's constant push also travels about half way for the least-effort impulse.
-    half = simulate_pymunk(part, fixels, least, 1.0, steps=1000)
-    assert not half.seated and np.all(half.gaps > 0.3 * np.array([0.1, 0.048, 0.068]))
-
-
-def test_pymunk_handles_non_convex_and_bspline_parts():
-    pytest.importorskip('pymunk')
-    from seating_planner.verify_engine import convex_pieces, simulate_pymunk
-
-    ell = Boundary('polygon', [[-1, -1], [1.5, -1], [1.5, 0], [0, 0], [0, 1], [-1, 1]])
-    pieces = convex_pieces(ell)
-    assert len(pieces) >= 2
-    area = sum(0.5 * abs(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
-               for p in pieces)
-    assert area == pytest.approx(3.5, rel=1e-3)
-    fixels = (Fixel((-1.0, 0.0), (1.0, 0.0), 0.1), Fixel((0.0, -1.0), (0.0, 1.0), 0.1),
-              Fixel((1.0, -1.0), (0.0, 1.0), 0.1))
-    part = Part(1.0, 1.0, pose=(0.05, 0.05, 0.0), boundary=ell)
-    result = simulate_pymunk(part, fixels, (-1.0, -1.0, 0.0), 1.0, steps=500)
-    assert result.poses.shape == (501, 3) and result.seated
-    blob = Boundary('bspline', [[-1, -1], [1, -1.2], [1.3, 1], [-1.1, 1.1]])
-    part = Part(1.0, 0.5, pose=(0.0, 0.0, 0.0), boundary=blob)
-    assert len(convex_pieces(blob)) == 1
-    far = (Fixel((-3.0, 0.0), (1.0, 0.0)), Fixel((0.0, -3.0), (0.0, 1.0)))
-    result = simulate_pymunk(part, far, (0.0, 0.0, 0.0), 0.1, steps=10)
-    np.testing.assert_allclose(result.pose, [0.0, 0.0, 0.0], atol=1e-12)
-    assert not result.seated and np.all(result.gaps > 1.5)
 
 
 def _tilted_square_on_one_fixel(theta: float):

@@ -1,4 +1,4 @@
-"""The library never imports ROS: only seating_planner.ros_node, ros_params, msg_adapters may."""
+"""The library never imports ROS: only seating_planner.ros (node, params) and msg_adapters may."""
 
 import json
 from pathlib import Path
@@ -12,9 +12,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PROBE = r"""
 import importlib, json, pkgutil, sys
 import seating_planner
-names = sorted(m.name for m in pkgutil.iter_modules(seating_planner.__path__))
+prefix = 'seating_planner.'
+names = sorted(m.name[len(prefix):]
+               for m in pkgutil.walk_packages(seating_planner.__path__, prefix))
 for name in names:
-    if name not in ('ros_node', 'ros_params'):
+    if name not in ('ros.node', 'ros.params'):
         importlib.import_module('seating_planner.' + name)
 ros = sorted(m for m in sys.modules
              if m.split('.')[0] in ('rclpy', 'rcl_interfaces', 'rosidl_parser', 'msg_adapters')
@@ -25,7 +27,7 @@ print(json.dumps({'modules': names, 'ros': ros}))
 
 
 #: The probe's line that leaves the ROS modules out; the tests replace it to choose.
-SKIP_ROS = "if name not in ('ros_node', 'ros_params'):"
+SKIP_ROS = "if name not in ('ros.node', 'ros.params'):"
 
 
 def probe(condition: str = SKIP_ROS) -> dict:
@@ -37,7 +39,7 @@ def probe(condition: str = SKIP_ROS) -> dict:
 
 def test_library_modules_import_no_ros():
     report = probe()
-    assert {'model', 'planner', 'scenario', 'cli', 'ros_node', 'ros_params'} <= \
+    assert {'dynamics.model', 'planner', 'scenario', 'cli', 'ros.node', 'ros.params'} <= \
         set(report['modules'])
     assert report['ros'] == []
 
@@ -53,6 +55,6 @@ def test_the_probe_sees_ros_when_ros_node_is_imported():
 @pytest.mark.ros
 def test_the_parameters_module_imports_messages_but_not_rclpy():
     """ros_params needs the parameter messages only: a client builds a NodeConfig without rclpy."""
-    ros = probe("if name == 'ros_params':")['ros']
+    ros = probe("if name == 'ros.params':")['ros']
     assert 'rcl_interfaces' in ros
     assert not [m for m in ros if m.split('.')[0] in ('rclpy', 'msg_adapters')], ros

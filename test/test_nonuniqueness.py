@@ -5,13 +5,13 @@ from hypothesis import strategies as st
 import numpy as np
 from problems import ambiguous_fixture, example1, example2, jamming_fixture, random_problems
 import pytest
+from seating_planner.dynamics.lcp import solve_lcp
+from seating_planner.dynamics.model import build_model
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import DegenerateFixtureError, InvalidInputError
-from seating_planner.lcp import solve_lcp
-from seating_planner.model import build_model
-from seating_planner.nonuniqueness import (
+from seating_planner.sets.nonuniqueness import (
     all_lcp_solutions, certain_intervals, certain_range, classify_impulse, T_CAP_FACTOR)
-from seating_planner.seating_set import compute_seating_set, MinEffortSolver
-from seating_planner.simulation import simulate_step
+from seating_planner.sets.seating_set import compute_seating_set, MinEffortSolver
 
 
 def assert_lcp_solutions(B, b, z, tol=1e-7):

@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = {
     'seating-planner': 'seating_planner.cli:main',
-    'seating_planner_node': 'seating_planner.ros_node:main',
+    'seating_planner_node': 'seating_planner.ros.node:main',
 }
 
 

@@ -4,12 +4,12 @@ import math
 
 import numpy as np
 from problems import ambiguous_fixture, SCENARIOS
-from seating_planner.model import build_model
-from seating_planner.nonuniqueness import classify_impulse
+from seating_planner.dynamics.model import build_model
 from seating_planner.planner import check_certainty, Planner
-from seating_planner.ranking import PushPoint
+from seating_planner.pushing.ranking import PushPoint
 from seating_planner.scenario import load_scenario, scenario_from_dict
-from seating_planner.seating_set import compute_seating_set
+from seating_planner.sets.nonuniqueness import classify_impulse
+from seating_planner.sets.seating_set import compute_seating_set
 import yaml
 
 
@@ -88,7 +88,7 @@ def test_planner_logs_timings_through_an_injected_logger():
 
 
 def test_simulated_pushes_seat_in_the_multistep_simulator_and_come_first():
-    from seating_planner.multistep import simulate_multistep
+    from seating_planner.dynamics.rigid_multistep import simulate_multistep
     data = yaml.safe_load((SCENARIOS / 'rectangle_fixels.yaml').read_text())
     # No time budget: on a loaded machine the simulations outlast the default 2 s and the
     # later pushes stay 'unchecked' (a timing-dependent result; budgets have their own tests).
@@ -134,8 +134,8 @@ def test_planner_without_the_frictional_stable_set_plans_the_same():
 def test_planners_in_threads_share_the_memoised_geometry_safely():
     import concurrent.futures
     from dataclasses import replace
-    from seating_planner import push_region, ranking
-    from seating_planner.model import problem_from_fixels
+    from seating_planner.pushing import push_region, ranking
+    from seating_planner.dynamics.model import problem_from_fixels
     base = load_scenario(SCENARIOS / 'curved_bspline.yaml')
     part = base.problem.part
     poses = [tuple(np.asarray(part.pose) + 1e-3 * np.array([i % 5, i % 3, -(i % 4)]))

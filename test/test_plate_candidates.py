@@ -13,9 +13,9 @@ import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS
 import pytest
+from seating_planner.execution.mujoco_model import outline
 from seating_planner.geometry import pose_matrix
-from seating_planner.mujoco_model import outline
-from seating_planner.plate_candidates import flush_lines, plate_candidates, straddle_lines
+from seating_planner.pushing.plate_candidates import flush_lines, plate_candidates, straddle_lines
 from seating_planner.scenario import load_scenario
 
 RECTANGLE = np.array([[-1.0, -0.5], [1.0, -0.5], [1.0, 0.5], [-1.0, 0.5]])

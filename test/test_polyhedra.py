@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 from seating_planner.errors import DegenerateFixtureError
-from seating_planner.polyhedra import cone_facets, ImpulseSet
+from seating_planner.sets.polyhedra import cone_facets, ImpulseSet
 
 
 def _random_cone(seed: int, count: int) -> np.ndarray:

@@ -8,7 +8,8 @@ import sys
 
 import pytest
 import seating_planner
-from seating_planner import errors, geometry, model, planner, scenario
+from seating_planner import errors, geometry, planner, scenario
+from seating_planner.dynamics import model
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -10,11 +10,11 @@ from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_
 import pytest
 from scipy.optimize import linprog
 from seating_planner.errors import DegenerateFixtureError, GeometryError, InvalidInputError
-from seating_planner.polyhedra import ImpulseSet
-from seating_planner.push_region import (
+from seating_planner.pushing.push_region import (
     ArcLengthTable, compute_push_region, point_passes, sample_push_region, search,
     separated_from_cone, STATUSES, target_cone)
-from seating_planner.seating_set import compute_seating_set
+from seating_planner.sets.polyhedra import ImpulseSet
+from seating_planner.sets.seating_set import compute_seating_set
 
 SCENARIOS = {
     'rectangle': example2_fixel_problem,
@@ -421,7 +421,7 @@ def test_in_piece_rays_meet_the_set(weights, name_index):
     region = compute_push_region(boundary, pose, target, 0.0, RESOLUTION)
     assert region.levels < 12
     from seating_planner.geometry import bezier_restrict, pose_matrix
-    from seating_planner.wrench_bounds import piece_wrench_cones
+    from seating_planner.sets.wrench_bounds import piece_wrench_cones
     rot, _ = pose_matrix(pose)
     assume(sum(weights) > 1e-3)
     width = 2.0 ** -12
@@ -524,7 +524,7 @@ def test_points_passing_for_one_friction_edge_only_are_certified_out(name, mu):
 
 
 def test_rays_meet_is_ray_intervals_to_the_last_bit():
-    from seating_planner.push_region.cones import _rays_meet
+    from seating_planner.pushing.push_region.cones import _rays_meet
     rng = np.random.default_rng(3)
     sets = [t for name in SCENARIOS for t in targets(scenario(name)[1]).values()]
     sets += [ImpulseSet.translated_cone(np.array(apex, float), np.array(gens, float))
@@ -609,7 +609,7 @@ def test_warm_start_is_refused_where_the_partition_changes():
 
 def test_a_failed_warm_start_seeds_the_search_and_changes_nothing(monkeypatch):
     """The statuses a failed re-certification found are not classified again."""
-    import seating_planner.push_region.search as search_module
+    import seating_planner.pushing.push_region.search as search_module
     classified = []
     original = search_module._classify_ahead
 
@@ -644,7 +644,7 @@ def test_a_failed_warm_start_after_the_piece_cache_was_dropped_changes_nothing()
     The memo keeps 8 boundaries: a warm start older than that meets a new cache
     (this raised IndexError before the seed grew the statuses to its rows).
     """
-    import seating_planner.push_region.pieces as pr    # where the piece cache lives
+    import seating_planner.pushing.push_region.pieces as pr    # where the piece cache lives
     base = np.array(SCENARIOS['egg'].__defaults__[0], dtype=float)
     first = _region_at('egg', tuple(base), 'seating')
     assert first.levels > 2 and first.tree.rows.max() >= len(first.tree.rows) // 2
@@ -659,7 +659,7 @@ def test_a_failed_warm_start_after_the_piece_cache_was_dropped_changes_nothing()
 
 def test_threads_that_miss_the_piece_cache_at_once_share_one():
     import concurrent.futures
-    import seating_planner.push_region.pieces as pr    # where the piece cache lives
+    import seating_planner.pushing.push_region.pieces as pr    # where the piece cache lives
     problem, _ = scenario('egg')
     boundary = problem.part.boundary
     for _ in range(20):
@@ -696,7 +696,7 @@ def test_a_subdivision_cut_short_by_max_pieces_is_never_reused():
 
 @pytest.mark.parametrize('cap', [1, 16, 64])
 def test_piece_cache_levels_equal_pieces_built_during_the_search(cap, monkeypatch):
-    import seating_planner.push_region.pieces as pr    # where the piece cache lives
+    import seating_planner.pushing.push_region.pieces as pr    # where the piece cache lives
     problem, result = scenario('egg')
     part = problem.part
 

@@ -6,15 +6,15 @@ import math
 import numpy as np
 from problems import egg_fixel_problem, example2_fixel_problem, l_bracket_fixel_problem
 import pytest
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import to_fixture
-from seating_planner.polyhedra import ImpulseSet
-from seating_planner.push_region import (
+from seating_planner.pushing.push_region import (
     ArcLengthTable, compute_push_region, point_passes, RegionPiece, STATUSES)
-from seating_planner.ranking import (
+from seating_planner.pushing.ranking import (
     GRID_POINTS, MAGNITUDE_FLOOR, rank_push_points, score_push_point)
-from seating_planner.seating_set import compute_seating_set
-from seating_planner.simulation import simulate_step
+from seating_planner.sets.polyhedra import ImpulseSet
+from seating_planner.sets.seating_set import compute_seating_set
 
 SCENARIOS = {
     'rectangle': example2_fixel_problem,
@@ -201,7 +201,7 @@ def test_position_tolerance_is_an_in_interval_centred_on_the_point():
 
 
 def test_max_points_respected_and_spread():
-    from seating_planner.ranking import _runs
+    from seating_planner.pushing.ranking import _runs
     for max_points in (1, 3, 10, 40):
         problem, target, region, points = planned('egg', 'seating', 0.0, max_points)
         boundary = problem.part.boundary
@@ -253,7 +253,7 @@ def test_zero_lower_bound_is_floored_and_whole_boundary_run():
 
 def test_only_the_longest_runs_are_ranked_when_there_are_very_many():
     import dataclasses
-    from seating_planner import ranking
+    from seating_planner.pushing import ranking
     problem, target, region, _ = planned('egg', 'seating', 0.0)
     boundary, pose = problem.part.boundary, problem.part.pose
     # Cut every IN piece into 240 sub-pieces, every other one kept IN (subsets of IN are IN),

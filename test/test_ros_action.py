@@ -26,12 +26,12 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 import ros_helpers as rh
 from seating_planner.errors import InvalidInputError
+from seating_planner.execution.tip import TipConfig
 from seating_planner.planner import Planner
-from seating_planner.ros_node import SeatingPlannerNode, spin
-from seating_planner.ros_params import DEFAULTS, goal_config, NodeConfig
+from seating_planner.ros.node import SeatingPlannerNode, spin
+from seating_planner.ros.params import DEFAULTS, goal_config, NodeConfig
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
-from seating_planner.tip import TipConfig
 from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray
 from seating_planner_interfaces.srv import PlanSeating

@@ -25,12 +25,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.time import Duration
 import ros_helpers as rh
+from seating_planner.dynamics.model import Fixel, Part, problem_from_fixels
 from seating_planner.errors import NoPushRegionError, SolverError
 from seating_planner.geometry import Boundary
-from seating_planner.model import Fixel, Part, problem_from_fixels
 from seating_planner.planner import Planner
-from seating_planner.ros_node import SeatingPlannerNode, spin
-from seating_planner.ros_params import DEFAULTS, PARAMETER_NAMES, PARAMETERS
+from seating_planner.ros.node import SeatingPlannerNode, spin
+from seating_planner.ros.params import DEFAULTS, PARAMETER_NAMES, PARAMETERS
 from seating_planner.scenario import load_scenario
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating

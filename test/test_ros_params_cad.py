@@ -3,9 +3,9 @@
 import numpy as np
 from problems import ROOT, SCENARIOS
 import pytest
-from seating_planner.cad import read_outline
 from seating_planner.errors import InvalidInputError, ScenarioError
-from seating_planner.ros_params import DEFAULTS, descriptor, NodeConfig
+from seating_planner.input.cad import read_outline
+from seating_planner.ros.params import DEFAULTS, descriptor, NodeConfig
 from seating_planner.scenario import load_scenario
 
 pytestmark = pytest.mark.ros

@@ -12,9 +12,9 @@ import numpy as np
 from problems import EXAMPLE2_MINUS_KINV_A, ROOT, SCENARIOS
 import pytest
 from seating_planner.cli import main
+from seating_planner.dynamics.model import Contact, Part, Problem
 from seating_planner.errors import (DegenerateFixtureError, GeometryError, InvalidInputError,
                                     ScenarioError)
-from seating_planner.model import Contact, Part, Problem
 from seating_planner.scenario import load_scenario, scenario_from_dict
 import yaml
 

@@ -6,13 +6,13 @@ import numpy as np
 from problems import (example1, example2, example2_fixel_problem, EXAMPLE2_KINVP_PEXT,
                       EXAMPLE2_MINUS_KINV_A, random_problems)
 import pytest
+from seating_planner.dynamics.model import build_model, Contact, Part, Problem
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import DegenerateFixtureError, SolverError
-from seating_planner.model import build_model, Contact, Part, Problem
-from seating_planner.nonuniqueness import classify_impulse
-from seating_planner.polyhedra import ImpulseSet
-from seating_planner.seating_set import (
+from seating_planner.sets.nonuniqueness import classify_impulse
+from seating_planner.sets.polyhedra import ImpulseSet
+from seating_planner.sets.seating_set import (
     compute_seating_set, least_distance_impulse, MinEffortSolver)
-from seating_planner.simulation import simulate_step
 
 PAPER_B = np.array([
     [1, 0, 0, 0, 0, -1, 1, -1, 1, 0, 0, 0],
@@ -405,7 +405,7 @@ def test_seated_part_in_force_closure_has_the_whole_space_as_seating_set():
     rng = np.random.default_rng(2)
     for p in rng.normal(size=(10, 3)):
         # Some LCP solution seats the part (Lemke may find another: the LCP is not a
-        # P-matrix one, see seating_planner.nonuniqueness).
+        # P-matrix one, see seating_planner.sets.nonuniqueness).
         assert s.contains(p)
         assert classify_impulse(problem, p).label in ('certain', 'ambiguous')
     t_min, t_max = s.ray_intervals(rng.normal(size=(4, 3)))

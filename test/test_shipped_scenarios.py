@@ -8,10 +8,10 @@ import numpy as np
 from problems import SCENARIOS
 import pytest
 from seating_planner.cli import main
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.planner import Planner
-from seating_planner.push_region import sample_push_region, STATUSES
+from seating_planner.pushing.push_region import sample_push_region, STATUSES
 from seating_planner.scenario import load_scenario
-from seating_planner.simulation import simulate_step
 
 SHIPPED = sorted(p.name for p in SCENARIOS.glob('*.yaml'))
 WITH_BOUNDARY = [name for name in SHIPPED

@@ -10,15 +10,15 @@ import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS
 import pytest
-from seating_planner.candidates import (
-    Candidate, generate_candidates, reflex_vertices, spread_order)
 from seating_planner.errors import InvalidInputError, ScenarioError
+from seating_planner.execution.mujoco_model import outline
+from seating_planner.execution.tip import plan_line, sweep, TipConfig, TipExecution
+from seating_planner.execution.verification import hold_force, PushSpec, RolloutEngine
+from seating_planner.execution.verified_plan import push_line, scenario_tip
 from seating_planner.geometry import pose_matrix
-from seating_planner.mujoco_model import outline
+from seating_planner.pushing.candidates import (
+    Candidate, generate_candidates, reflex_vertices, spread_order)
 from seating_planner.scenario import load_scenario, PusherConfig, scenario_from_dict
-from seating_planner.tip import plan_line, sweep, TipConfig, TipExecution
-from seating_planner.verification import hold_force, PushSpec, RolloutEngine
-from seating_planner.verified_plan import push_line, scenario_tip
 import yaml
 
 BRACKET = SCENARIOS / 'verified' / 'l_bracket.yaml'

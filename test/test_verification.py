@@ -11,11 +11,11 @@ from problems import ROOT, SCENARIOS
 import pytest
 from scipy.stats import binomtest
 from seating_planner.errors import InvalidInputError, ScenarioError
+from seating_planner.execution.verification import (
+    draw_perturbations, hold_force, PushSpec, simulate_push, verify_pushes, wilson_lower)
 from seating_planner.planner import Planner
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, scenario_from_dict)
-from seating_planner.verification import (
-    draw_perturbations, hold_force, PushSpec, simulate_push, verify_pushes, wilson_lower)
 import yaml
 
 VERIFIED = SCENARIOS / 'verified_small'
@@ -111,7 +111,7 @@ def test_wilson_lower_without_rollouts_is_nan():
 
 def test_fixel_spheres_touch_the_part_at_the_goal_pose():
     import mujoco
-    from seating_planner.mujoco_model import build_mujoco_model
+    from seating_planner.execution.mujoco_model import build_mujoco_model
     for name in ('rectangle_fixels', 'curved_bspline', 'l_bracket'):
         scenario = load_scenario(SCENARIOS / f'{name}.yaml')
         part = scenario.problem.part
@@ -190,7 +190,7 @@ def test_a_jam_names_the_contacts_that_hold_and_the_open_gap():
     # stop and the middle floor fixel, the right floor fixel's gap open by centimetres
     sys.path.insert(0, str(ROOT / 'test'))
     import mujoco_oracle
-    from seating_planner.verification import describe_failure
+    from seating_planner.execution.verification import describe_failure
     scenario = load_scenario(RECTANGLE)
     part, fixels = scenario.problem.part, scenario.fixels
     spec = PushSpec(np.array([0.0, 1.0]), np.array([0.0, -1.0]), hold_force(part))
@@ -206,7 +206,7 @@ def test_a_jam_names_the_contacts_that_hold_and_the_open_gap():
 
 
 def test_a_push_that_turns_the_part_away_has_left_the_fixture():
-    from seating_planner.verification import describe_failure
+    from seating_planner.execution.verification import describe_failure
     scenario = load_scenario(RECTANGLE)
     part, fixels = scenario.problem.part, scenario.fixels
     spec = PushSpec(np.array([-0.9, 1.0]), np.array([0.0, -1.0]), hold_force(part))
@@ -349,8 +349,8 @@ def test_json_has_the_verification_fields(tmp_path, capsys):
 def test_outline_gaps_agree_with_the_exact_geometry():
     # the engine's vectorised gaps against the modelled outline, checked against the
     # project's exact ray casting: equal on polygons, within the chord error on a B-spline
-    from seating_planner.mujoco_model import outline, outline_gaps
-    from seating_planner.multistep import fixel_state
+    from seating_planner.execution.mujoco_model import outline, outline_gaps
+    from seating_planner.dynamics.rigid_multistep import fixel_state
     rng = np.random.default_rng(3)
     for name, atol in (('rectangle_fixels', 1e-12), ('l_bracket', 1e-12),
                        ('curved_bspline', 1e-4)):

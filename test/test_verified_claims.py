@@ -17,11 +17,11 @@ import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS, UNSEEN_VERIFIED
 import pytest
+from seating_planner.execution.verification import (
+    describe_failure, draw_perturbations, MAX_SCREENED, simulate_push)
+from seating_planner.execution.verified_plan import push_spec
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario
-from seating_planner.verification import (
-    describe_failure, draw_perturbations, MAX_SCREENED, simulate_push)
-from seating_planner.verified_plan import push_spec
 import yaml
 
 SHIPPED = ('rectangle_fixels', 'curved_bspline', 'l_bracket')

@@ -13,9 +13,9 @@ import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS
 import pytest
+from seating_planner.execution.verification import hold_force
 from seating_planner.planner import Planner
 from seating_planner.scenario import load_scenario
-from seating_planner.verification import hold_force
 
 VERIFIED = SCENARIOS / 'verified_small'
 NAMES = ('rectangle_fixels', 'curved_bspline', 'l_bracket')

@@ -21,10 +21,10 @@ import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS, UNSEEN_VERIFIED
 import pytest
+from seating_planner.execution.verification import draw_perturbations, simulate_push
+from seating_planner.execution.verified_plan import push_spec, scenario_tip
 from seating_planner.planner import Planner
 from seating_planner.scenario import scenario_from_dict
-from seating_planner.verification import draw_perturbations, simulate_push
-from seating_planner.verified_plan import push_spec, scenario_tip
 import yaml
 
 VERIFIED = SCENARIOS / 'verified'

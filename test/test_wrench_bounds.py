@@ -1,4 +1,4 @@
-"""Tests of seating_planner.wrench_bounds: conservative wrench cones of boundary pieces."""
+"""Tests of seating_planner.sets.wrench_bounds: conservative wrench cones of boundary pieces."""
 
 import math
 
@@ -10,7 +10,7 @@ from scipy.optimize import nnls
 
 from seating_planner.errors import InvalidInputError
 from seating_planner.geometry import bezier_derivative_ctrl, bezier_eval, bezier_restrict, rotate
-from seating_planner.wrench_bounds import cross2, piece_wrench_cones, point_wrenches
+from seating_planner.sets.wrench_bounds import cross2, piece_wrench_cones, point_wrenches
 
 SAMPLES_PER_PIECE = 250
 

@@ -37,8 +37,8 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from seating_planner.model import Fixel
-from seating_planner.ros_params import DEFAULTS, NodeConfig, read_params_file
+from seating_planner.dynamics.model import Fixel
+from seating_planner.ros.params import DEFAULTS, NodeConfig, read_params_file
 from seating_planner.scenario import load_scenario
 from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan

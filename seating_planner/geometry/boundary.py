@@ -11,12 +11,12 @@ from typing import Tuple
 import numpy as np
 import numpy.typing as npt
 
+from seating_planner.checks import MAX_MAGNITUDE
 from seating_planner.errors import GeometryError, InvalidInputError
 from seating_planner.geometry.bezier import (
     bezier_arc_lengths, bezier_derivative_ctrl, bezier_eval, RELATIVE_TOLERANCE)
 from seating_planner.geometry.frames import cross2
 from seating_planner.geometry.raycast import _cast
-from seating_planner.validation import MAX_MAGNITUDE
 
 #: Boundary kinds and the polynomial degree of their segments.
 KIND_DEGREES = {'polygon': 1, 'bspline': 3}

@@ -391,9 +391,9 @@ def trusted_fixel_contacts(boundary: 'Boundary', pose: np.ndarray, positions: np
     """
     Return ``r`` and the gaps (a list) of :func:`fixel_contacts` for validated fixels.
 
-    For :func:`seating_planner.model.problem_from_fixels`: ``pose`` a validated
+    For :func:`seating_planner.dynamics.model.problem_from_fixels`: ``pose`` a validated
     part pose, ``positions`` and ``normals`` float ``(k, 2)``, ``k >= 1``, stacked
-    from :class:`seating_planner.model.Fixel` (finite, unit normals), so the checks
+    from :class:`seating_planner.dynamics.model.Fixel` (finite, unit normals), so the checks
     of the inputs are skipped; the arithmetic, and so every value, is the same.
     The errors of a miss or a penetration are raised as there.
     """
