@@ -14,7 +14,7 @@ perimeter it compares, in the same run:
   pusher frictions.
 
 Targets: at least 5x fewer tests than sampling and less time than the vectorised point
-tests alone (issue 12), at both pusher frictions; whole plan under 20 ms.  Run
+tests alone, at both pusher frictions; whole plan under 20 ms.  Run
 with ``make bench`` or ``.venv/bin/python benchmarks/bench_push_region.py``
 (``--profile`` adds a cProfile listing of the plan).
 """
@@ -112,7 +112,7 @@ def run(label: str, problem) -> bool:
         print(f'{"":9} {"tests ratio":<22} {ratio:6.2f}  (target >= 5; levels {region.levels})')
         speed = t_region / t_tests
         print(f'{"":9} {"time / point tests":<22} {speed:6.2f}  (interleaved, region '
-              f'{t_region * 1e3:.3f} ms; issue 12 target < 1: '
+              f'{t_region * 1e3:.3f} ms; target < 1: '
               f'{"met" if speed < 1 else "NOT met"})')
         ok &= ratio >= 5.0 and speed < 1.0
 

@@ -15,7 +15,7 @@ Benchmark of the seating_planner node over ROS 2, cross-process (a script, not a
    Answers are awaited with an ``executor.spin_once`` loop (not
    ``spin_until_future_complete``).  p50 and p99 of each.  Each plan round also
    sends the same request to the canned answer, and the ratio of the p50s is
-   printed (issue 12's targets: 2 walking, 2.5 jumping).
+   printed (targets: 2 walking, 2.5 jumping).
 2. Pose-to-``~/plan_result`` latency under a 100 Hz ``part_pose`` stream:
    receipt time of each plan minus the stamp of the pose it was computed from
    (the plan's header stamp), p50/p99/max, and the backlog (how many poses
@@ -407,8 +407,7 @@ def main(argv=None) -> int:
             target = 2.0 if series is services else 2.5
             print(f'  canned PlanSeating, same rounds {figures(series["canned"])}')
             ratio = np.percentile(planned, 50) / np.percentile(series['canned'], 50)
-            print(f'  p50 / canned p50 of the same rounds = {ratio:.2f} (target <= {target:g}, '
-                  f'issue 12)')
+            print(f'  p50 / canned p50 of the same rounds = {ratio:.2f} (target <= {target:g})')
     received = stream['received']
     latency = np.array([r[1] for r in received])
     backlog = np.array([r[2] for r in received])
@@ -444,7 +443,7 @@ def print_table(canned: dict, plans: tuple, stream: dict, wake: tuple) -> None:
         return f'{np.percentile(values, 50) * 1e3:.2f} ms'
     print()
     print('| p50 of one run | round trip | planning inside the node | '
-          '÷ canned of the same rounds | issue 12 target |')
+          '÷ canned of the same rounds | target |')
     print('|---|---|---|---|---|')
     print(f'| `std_srvs/Trigger` (empty call) | {ms(canned["empty"])} | – | – | |')
     print(f'| canned `PlanSeating` answer (transport floor) | {ms(canned["plan"])} | – | 1 | |')

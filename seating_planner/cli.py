@@ -19,6 +19,7 @@ import numpy as np
 
 from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import SeatingPlannerError
+from seating_planner.execution.config import FORCE_MODES
 from seating_planner.input.scenario import load_scenario
 from seating_planner.planner import Planner, PlanResult
 
@@ -182,7 +183,7 @@ def _verified_lines(result: PlanResult) -> List[str]:
     for k, p in enumerate(result.push_points):
         if not p.rollouts:
             continue
-        force = np.linalg.norm(p.force) if p.execution == 'hold' else math.nan
+        force = np.linalg.norm(p.force) if p.execution in FORCE_MODES else math.nan
         lines.append(f'  {k + 1:>2} {p.source:<8} {_fmt(p.position)[:18]:<18} '
                      f'{_fmt(p.direction)[:18]:<18} {force:9.4g} {p.hold_time:8.3f} '
                      f'{p.success_rate:5.2f} {p.success_lower:5.2f} {p.rollouts:>3}  '
@@ -350,8 +351,7 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     outcome, poses, tips = simulate_push(part, fixels, spec, mode, tol, tip=tip,
                                          pusher_friction=scenario.pusher.friction,
                                          with_tip=True)
-    what = (f'hold {spec.magnitude:.4g} N' if mode == 'hold'
-            else f'strike {spec.magnitude:.4g} N s')
+    what = f'{mode} {spec.magnitude:.4g} ' + ('N' if mode in FORCE_MODES else 'N s')
     print(f'{scenario.name}: push {args.push} ({push.source}) at {_fmt(push.position)} along '
           f'{_fmt(push.direction)}: {what}, '
           f'{scenario.pusher.tip_for(mode).describe(size)}'

@@ -28,6 +28,7 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 import numpy as np
 from seating_planner.dynamics.model import build_model, DiscreteModel, Problem
 from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_pushes
+from seating_planner.execution.config import FORCE_MODES
 from seating_planner.input.scenario import check_limits, Scenario
 from seating_planner.pushing.push_region import compute_push_region, PushRegionResult, target_cone
 from seating_planner.pushing.ranking import PushPoint, rank_push_points
@@ -251,7 +252,7 @@ class Planner:
                                 f'{best.rollouts} rollouts (95 % lower bound '
                                 f'{best.success_lower:.2f}), hold '
                                 f'{np.linalg.norm(best.force):.3g} N for '
-                                f'{best.hold_time:.3g} s' if best.execution == 'hold' else
+                                f'{best.hold_time:.3g} s' if best.execution in FORCE_MODES else
                                 f'; best push seats in {best.success_rate:.0%} of '
                                 f'{best.rollouts} rollouts (95 % lower bound '
                                 f'{best.success_lower:.2f})')

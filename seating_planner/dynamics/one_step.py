@@ -4,7 +4,7 @@ One step of the Stewart–Trinkle model solved with Lemke's algorithm: the one-s
 The time step as the planner's model sees it (one LCP, one solution of possibly several);
 :mod:`.rigid_multistep` resolves the step in time, and MuJoCo
 (:mod:`seating_planner.execution.verification`) checks pushes in time-resolved physics.
-See doc/theory.md (simulation).
+See doc/theory.md (one_step).
 """
 
 from dataclasses import dataclass

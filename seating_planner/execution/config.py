@@ -17,6 +17,8 @@ from seating_planner.execution.tip import TipConfig
 TIP_KEYS = {'shape', 'radius', 'width'}
 #: Execution models of a push (see :class:`ExecutionConfig`).
 EXECUTION_MODES = ('hold', 'strike')
+#: The modes whose push is a force held over time [N]; the others' is an impulse [N s].
+FORCE_MODES = ('hold',)
 #: Most rollouts per push accepted by ``verify.rollouts``.
 MAX_ROLLOUTS = 10000
 #: Most candidates accepted by ``verify.candidates``.

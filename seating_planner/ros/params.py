@@ -21,7 +21,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from seating_planner.dynamics.model import as_scalar, Part, problem_from_fixels
 from seating_planner.errors import InvalidInputError
 from seating_planner.execution.tip import TIP_SHAPES, TipConfig
-from seating_planner.geometry import Boundary
+from seating_planner.geometry import Boundary, KIND_DEGREES
 from seating_planner.input.cad import read_outline
 from seating_planner.input.scenario import (
     check_fixels, check_magnitude, EXECUTION_MODES, ExecutionConfig, INERTIA_RANGE, MASS_RANGE,
@@ -62,7 +62,7 @@ PARAMETERS: Tuple[Tuple[str, Any, int, str, dict], ...] = (
      _range(*INERTIA_RANGE)),
     ('part.boundary.kind', 'polygon', ParameterType.PARAMETER_STRING,
      "Kind of the part boundary: 'polygon' or 'bspline' (closed uniform cubic B-spline).",
-     {'additional_constraints': "one of 'polygon', 'bspline'"}),
+     {'additional_constraints': 'one of ' + ', '.join(repr(k) for k in KIND_DEGREES)}),
     ('part.boundary.points', [-1.0, -1.0, 1.5, -1.0, 1.5, 1.0, -1.0, 1.0],
      ParameterType.PARAMETER_DOUBLE_ARRAY,
      'Boundary vertices (polygon) or control points (bspline) in the part frame (origin at '
