@@ -1,7 +1,7 @@
 # seating_planner: set up, build and test from nothing (ROS 2 Jazzy from PyPI wheels).
 #
-#   make test    set up .venv, build the interfaces, run the whole test suite under coverage
-#   make coverage  `make test`, then the line coverage per module with the missed lines
+#   make test    set up .venv, build the interfaces, run the whole test suite
+#   make coverage  the whole suite under coverage.py, with the CLI and node subprocesses
 #   make test-lib  the library tests only (no interfaces build, no ROS): the fast loop
 #   make colcon-test  plain `colcon build` + `colcon test` into a scratch folder (CI)
 #   make demo    plan the paper's example 2 with the command-line tool
@@ -92,21 +92,20 @@ interfaces: $(STAMP_IFACES)
 
 # ---------------------------------------------------------------------- targets
 
+test: setup interfaces
+	$(PY) -m pytest -q $(PYTEST_ARGS) test
+
 # The whole suite under coverage.py (setup.cfg [coverage:*]): `patch = subprocess` also
 # measures the Python subprocesses the tests start (the CLI, the node through its entry
-# point), each writing its own data file into $(COV_DIR); they are combined and the report
-# fails below `fail_under`.
+# point), each writing its own data file into $(COV_DIR); they are combined, the report
+# lists every module, and the target fails below `fail_under`.  About twice the time of
+# `make test`.
 COV_DIR := $(CURDIR)/build/coverage
 COV := COVERAGE_FILE=$(COV_DIR)/.coverage COVERAGE_RCFILE=$(CURDIR)/setup.cfg $(PY) -m coverage
-test: setup interfaces
+coverage: setup interfaces
 	rm -rf $(COV_DIR) && mkdir -p $(COV_DIR)
-	$(COV) run -m pytest -q $(PYTEST_ARGS) test
-	$(COV) combine --quiet
-	$(COV) report --format=total --precision=1 | sed 's/^/line coverage (%): /'
-	$(COV) report > /dev/null
-
-coverage: test
-	$(COV) report --show-missing --skip-covered
+	$(COV) run -m pytest -q $(PYTEST_ARGS) test || status=$$?; \
+	  $(COV) combine --quiet; $(COV) report || status=$${status:-2}; exit $${status:-0}
 
 # The fast loop: everything not marked `ros` (the library, the CLI, the linters);
 # `make test-lib LIB_MARKS='not ros and not slow'` also leaves out the slow tests.
