@@ -22,8 +22,8 @@ import statistics
 import time
 
 from mujoco import rollout
+from seating_planner.input.scenario import load_scenario
 from seating_planner.planner import Planner
-from seating_planner.scenario import load_scenario
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,7 +60,7 @@ def _moved(path: Path, share: float):
     doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     size = max(abs(v) for p in doc['part']['boundary']['points'] for v in p)
     doc['part']['pose'][0] += share * size
-    from seating_planner.scenario import scenario_from_dict
+    from seating_planner.input.scenario import scenario_from_dict
     return scenario_from_dict(doc)
 
 

@@ -19,10 +19,11 @@ from typing import Any, List, Optional
 
 import numpy as np
 
+from seating_planner.dynamics.one_step import simulate_step
 from seating_planner.errors import SeatingPlannerError
+from seating_planner.execution.config import FORCE_MODES
+from seating_planner.input.scenario import load_scenario
 from seating_planner.planner import Planner, PlanResult
-from seating_planner.scenario import load_scenario
-from seating_planner.simulation import simulate_step
 
 PROG = 'seating-planner'
 
@@ -184,7 +185,7 @@ def _verified_lines(result: PlanResult) -> List[str]:
     for k, p in enumerate(result.push_points):
         if not p.rollouts:
             continue
-        force = np.linalg.norm(p.force) if p.execution == 'hold' else math.nan
+        force = np.linalg.norm(p.force) if p.execution in FORCE_MODES else math.nan
         lines.append(f'  {k + 1:>2} {p.source:<8} {_fmt(p.position)[:18]:<18} '
                      f'{_fmt(p.direction)[:18]:<18} {force:9.4g} {p.hold_time:8.3f} '
                      f'{p.success_rate:5.2f} {p.success_lower:5.2f} {p.rollouts:>3}  '
@@ -243,7 +244,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def import_drawing(args: argparse.Namespace) -> int:
     """Run ``seating-planner import``: print what the drawing gives; returns the exit code."""
-    from seating_planner.cad import read_outline, read_pins
+    from seating_planner.input.cad import read_outline, read_pins
     outline = read_outline(args.drawing, layer=args.layer, units=args.units,
                            tolerance=args.tolerance)
     pins = read_pins(args.drawing, args.pins, outline, units=args.units) if args.pins else []
@@ -304,7 +305,7 @@ def drawing_to_dict(outline, pins, density: Optional[float]) -> dict:
 def verify(args: argparse.Namespace) -> int:
     """Run ``seating-planner verify``; returns the exit code (0 seated, 3 not seated)."""
     from seating_planner.errors import InvalidInputError
-    from seating_planner.multistep import fixels_from_problem, simulate_multistep
+    from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_multistep
     scenario = load_scenario(args.scenario)
     _warn(scenario)
     problem = scenario.problem
@@ -344,9 +345,9 @@ def verify(args: argparse.Namespace) -> int:
 def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     """``seating-planner verify --engine mujoco``: one push from the start pose, in MuJoCo."""
     from seating_planner.errors import InvalidInputError
-    from seating_planner.multistep import fixel_state
-    from seating_planner.verification import describe_failure, simulate_push
-    from seating_planner.verified_plan import push_spec, scenario_tip
+    from seating_planner.dynamics.rigid_multistep import fixel_state
+    from seating_planner.execution.verification import describe_failure, simulate_push
+    from seating_planner.execution.verified_plan import push_spec, scenario_tip
     part = scenario.problem.part
     mode = scenario.execution.mode
     size = float(part.boundary.scale)
@@ -356,8 +357,7 @@ def _verify_mujoco(args: argparse.Namespace, scenario, fixels, push) -> int:
     outcome, poses, tips = simulate_push(part, fixels, spec, mode, tol, tip=tip,
                                          pusher_friction=scenario.pusher.friction,
                                          with_tip=True)
-    what = (f'hold {spec.magnitude:.4g} N' if mode == 'hold'
-            else f'strike {spec.magnitude:.4g} N s')
+    what = f'{mode} {spec.magnitude:.4g} ' + ('N' if mode in FORCE_MODES else 'N s')
     print(f'{scenario.name}: push {args.push} ({push.source}) at {_fmt(push.position)} along '
           f'{_fmt(push.direction)}: {what}, '
           f'{scenario.pusher.tip_for(mode).describe(size)}'
@@ -412,8 +412,8 @@ def _claim_lines(scenario, push) -> List[str]:
 
 def _replay(scenario, fixels, spec, n: int, tol: float) -> int:
     """Return how many of the first ``n`` perturbed starts seat ``spec``, one run each."""
-    from seating_planner.verification import draw_perturbations, simulate_push
-    from seating_planner.verified_plan import scenario_tip
+    from seating_planner.execution.verification import draw_perturbations, simulate_push
+    from seating_planner.execution.verified_plan import scenario_tip
     part, v = scenario.problem.part, scenario.verify
     draws = draw_perturbations(part, fixels, n, v.pose_uncertainty, v.friction_uncertainty,
                                v.seed, scenario.pusher.friction, v.pusher_friction_uncertainty)

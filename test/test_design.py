@@ -13,8 +13,8 @@ from seating_planner.design.report import design_to_dict, ranking
 from seating_planner.design.search import design_fixtures, load_design
 from seating_planner.design.sites import admissible_sites
 from seating_planner.design.spec import parse_design
+from seating_planner.input.scenario import scenario_from_dict
 from seating_planner.planner import Planner
-from seating_planner.scenario import scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGNS = ROOT / 'config' / 'designs'

@@ -15,7 +15,7 @@ A design file is a scenario without ``fixels`` plus a ``design:`` section
 - :mod:`.command`: ``seating-planner design``.
 
 The rest of the library is used only through :mod:`seating_planner`,
-:mod:`seating_planner.planner` and :mod:`seating_planner.scenario`.
+:mod:`seating_planner.planner` and :mod:`seating_planner.input.scenario`.
 """
 
 import importlib

@@ -1,7 +1,7 @@
 """
 The pure tasks of the search: (scenario document, settings) -> a plain result.
 
-Each task builds its scenario with :func:`seating_planner.scenario.scenario_from_dict` and
+Each task builds its scenario with :func:`seating_planner.input.scenario.scenario_from_dict` and
 plans it with a fresh :class:`seating_planner.planner.Planner`; it returns only plain data
 (dicts, lists, floats), so that any engine can carry it back, and it reads no clock, no
 global state and no randomness other than ``verify.seed``: the same task gives the same
@@ -34,8 +34,8 @@ def fixture_doc(base: dict, fixels: Sequence[dict], name: str) -> dict:
 
 def _one_step(doc: dict) -> dict:
     from seating_planner import GeometryError, SeatingPlannerError
+    from seating_planner.input.scenario import scenario_from_dict
     from seating_planner.planner import Planner
-    from seating_planner.scenario import scenario_from_dict
     try:
         scenario = scenario_from_dict(doc)
         result = Planner().plan(scenario)
@@ -121,8 +121,8 @@ def verify_fixture(task: Tuple[int, dict]) -> dict:
 
     """
     from seating_planner import SeatingPlannerError
+    from seating_planner.input.scenario import scenario_from_dict
     from seating_planner.planner import Planner
-    from seating_planner.scenario import scenario_from_dict
     fid, doc = task
     doc = copy.deepcopy(doc)
     doc['verify']['threads'] = 1
