@@ -287,3 +287,46 @@ def test_engine_choice_and_fallback(monkeypatch):
     assert err.value.field == 'engine'
     monkeypatch.setattr(engines, 'ray_available', lambda: True)
     assert make_engine('auto').name == 'ray'          # not started until used
+
+
+@pytest.mark.slow
+def test_cli_design_prints_plots_and_its_json_plans(tmp_path, capsys, monkeypatch):
+    # The whole command on the shipped rectangle's 5 sites (2 fixtures screened, 1
+    # verified at 2 rollouts a push): the text summary, the picture, and the JSON whose
+    # scenario plans to the same top push.  The second run reuses the first's search.
+    import yaml
+    from seating_planner.cli import main
+    from seating_planner.design import search
+    searched = []
+
+    def once(*args, **kwargs):
+        if not searched:
+            searched.append(design_fixtures(*args, **kwargs))
+        return searched[0]
+    monkeypatch.setattr(search, 'design_fixtures', once)
+    doc = _small_run_doc()
+    path = tmp_path / 'rectangle.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    picture = tmp_path / 'designs.png'
+    code = main(['design', str(path), '--engine', 'serial', '--quiet', '--plot', str(picture)])
+    text = capsys.readouterr().out
+    assert code in (0, 3), text                         # 3: the top push is not robust
+    assert text.startswith(f'design {doc["name"]}: 1 fixtures verified (serial, 1 workers')
+    assert '#1 fixture' in text and 'pin at (' in text and 'rejected:' in text
+    import matplotlib.image
+    image = matplotlib.image.imread(picture)
+    assert image.ndim == 3 and min(image.shape[:2]) > 200 and image.std() > 0.01
+    assert main(['design', str(path), '--engine', 'serial', '--quiet', '--json']) == code
+    out = json.loads(capsys.readouterr().out)
+    design = out['designs'][0]
+    assert design['rank'] == 1 and len(design['pins']) == 3
+    assert set(out['rejected']) <= {'degenerate', 'pins_overlap', 'blocks_start',
+                                    'no_seating_set', 'not_stable', 'no_reachable_push',
+                                    'jams', 'not_robust', 'outranked', 'not_screened'}
+    plan = Planner().plan(scenario_from_dict(design['scenario']))
+    assert list(plan.push_points[0].position) == design['push_points'][0]['position']
+    # the lazy public names of the subpackage
+    import seating_planner.design as design_package
+    assert design_package.make_engine is make_engine
+    with pytest.raises(AttributeError):
+        design_package.no_such_name

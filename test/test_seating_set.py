@@ -252,6 +252,32 @@ def test_an_unpolished_osqp_answer_is_replaced_by_the_exact_one(monkeypatch):
     assert 'unpolished' in effort.status
 
 
+def test_a_polished_answer_on_a_badly_conditioned_set_does_not_depend_on_the_warm_start():
+    # A fixture of the request fuzz (fixel friction 100): OSQP polishes, yet a solve
+    # warm-started from a nearby pose ended 1.5e-5 away from a cold solve, so a node's
+    # replan differed from a fresh plan.  The answer must be the unique minimiser.
+    from seating_planner.dynamics.model import Fixel, problem_from_fixels
+    from seating_planner.geometry import Boundary
+    boundary = Boundary('polygon', [[-1.0, -1.0], [1.5, -1.0], [1.5, 1.0], [-1.0, 1.0]])
+    fixels = [Fixel((1.0, -1.0), (0.9824733131012553, 0.18640329676226988), 100.0),
+              Fixel((0.0, -1.0), (0.0, 1.0), 100.0), Fixel((1.0, -1.0), (0.0, 1.0), 100.0)]
+
+    def seating_set(pose):
+        part = Part(1.0, 1.0, pose=pose, boundary=boundary)
+        return compute_seating_set(problem_from_fixels(part, fixels, time_step=1.0)).seating_set
+
+    target = seating_set((0.05, 0.13125, -0.028751))
+    cold = MinEffortSolver().solve(target, np.eye(3))
+    solver = MinEffortSolver()
+    solver.solve(seating_set((0.055245, 0.104467, -0.017902)), np.eye(3))
+    warm = solver.solve(target, np.eye(3))
+    assert warm.warm_started
+    np.testing.assert_allclose(warm.impulse, cold.impulse, rtol=0, atol=1e-12)
+    # and it is the minimiser: every active set tried
+    np.testing.assert_allclose(cold.impulse, _brute_force_min_effort(target.A, target.b),
+                               atol=1e-9)
+
+
 def _brute_force_min_effort(a_mat, b_vec):
     """Minimise |p|^2 (M = I) over A p >= b by trying every active set."""
     import itertools

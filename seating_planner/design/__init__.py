@@ -14,8 +14,9 @@ A design file is a scenario without ``fixels`` plus a ``design:`` section
 - :mod:`.picture`: a picture per design;
 - :mod:`.command`: ``seating-planner design``.
 
-The rest of the library is used only through :mod:`seating_planner`,
-:mod:`seating_planner.planner` and :mod:`seating_planner.input.scenario`.
+A front end: it may import every layer below (it uses the rest of the library only
+through :mod:`seating_planner`, :mod:`seating_planner.planner` and
+:mod:`seating_planner.input.scenario`); in the package only the CLI imports it.
 """
 
 import importlib

@@ -412,7 +412,9 @@ class MinEffortSolver:
     The solver keeps the OSQP workspace between calls: when the next set has
     the same number of facets, only the matrix values and bounds are updated
     and the previous primal/dual solution seeds the ADMM iterations, so a
-    replan after a small pose change takes few iterations.
+    replan after a small pose change takes few iterations.  The impulse
+    returned is then the exact minimiser (:func:`least_distance_impulse`)
+    whenever that is feasible, so it does not depend on the warm start.
 
     Parameters
     ----------
@@ -518,15 +520,17 @@ class MinEffortSolver:
                 iterations=0, residual=residual, warm_started=False,
                 solve_time=time.perf_counter() - start)
         self._x, self._y = x, np.array(res.y, dtype=float)
-        if res.info.status_polish != 1:
-            # Unpolished ADMM iterates stop anywhere within the tolerance, so the answer
-            # would depend on the warm start (on which problems came before): take the
-            # exact solution instead when it is feasible.
-            exact = least_distance_impulse(a_mat, b_vec, mass_matrix)
-            if exact is not None and \
-                    float(np.max(b_vec - a_mat @ exact, initial=0.0)) <= tolerance:
-                x = exact
-                residual = max(0.0, float(np.max(b_vec - a_mat @ x, initial=0.0)))
+        # ADMM stops anywhere within its tolerance, and on badly conditioned sets (fixel
+        # friction of order 100) even a polished answer is off by about 1e-5, so the
+        # answer would depend on the warm start (on which problems came before): the
+        # minimiser is unique, so return the exact one whenever it is feasible (about
+        # 40 us, against 1.6 ms for a plan of Example 2).
+        exact = least_distance_impulse(a_mat, b_vec, mass_matrix)
+        if exact is not None and \
+                float(np.max(b_vec - a_mat @ exact, initial=0.0)) <= tolerance:
+            x = exact
+            residual = max(0.0, float(np.max(b_vec - a_mat @ x, initial=0.0)))
+            if res.info.status_polish != 1:
                 status = f'{status} (unpolished: the exact NNLS solution)'
         x.setflags(write=False)
         return MinEffortResult(
@@ -568,7 +572,7 @@ def least_distance_impulse(a_mat: np.ndarray, b_vec: np.ndarray,
 
     solved by :func:`scipy.optimize.nnls` (an active-set method, exact up to
     rounding): with :math:`r = E u - f`, :math:`q = -r_{1..d} / r_{d+1}`.
-    The fallback of :class:`MinEffortSolver` when OSQP fails.
+    :class:`MinEffortSolver` returns it whenever it is feasible, and when OSQP fails.
 
     Parameters
     ----------
