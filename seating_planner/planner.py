@@ -60,8 +60,9 @@ class PlanResult:
     status : str
         ``'ok'``; ``'no_push_region'`` when the part has a boundary but no
         point of it can seat the part (the impulse sets are still valid);
-        ``'no_robust_push'`` when verification ran and no push reached
-        ``success_lower >= 0.5`` (the pushes are still listed, best first).
+        ``'no_robust_push'`` when verification ran and the best push does not
+        seat in at least 90 % of its rollouts with ``success_lower >= 0.5``
+        (the pushes are still listed, best first).
     message : str
         One-line summary.
     time_budget_reached : bool
@@ -237,15 +238,19 @@ class Planner:
             if verified:
                 best = points[0] if points else None
                 if best is None or not best.rollouts or \
-                        not best.success_lower >= ROBUST_LOWER:
+                        not (best.success_rate >= ROBUST_RATE and
+                             best.success_lower >= ROBUST_LOWER):
                     status = 'no_robust_push'
                     if best is None or not best.rollouts:
                         message += '; no push was verified'
                     else:
+                        short = f' < {ROBUST_LOWER:g}' if not \
+                            best.success_lower >= ROBUST_LOWER else \
+                            f'; a robust push seats in at least {ROBUST_RATE:.0%}'
                         message += (f'; no robust push: the best seats in '
                                     f'{best.success_rate:.0%} of {best.rollouts} rollouts '
-                                    f'(95 % lower bound {best.success_lower:.2f} < '
-                                    f'{ROBUST_LOWER:g}): {best.outcome}')
+                                    f'(95 % lower bound {best.success_lower:.2f}{short})'
+                                    f': {best.outcome}')
                 else:
                     status = 'ok'       # a verified push seats, one-step region or not
                     message += (f'; best push seats in {best.success_rate:.0%} of '
@@ -331,7 +336,11 @@ def plan(scenario: Scenario, logger: Optional[Any] = None) -> PlanResult:
     return Planner(logger).plan(scenario)
 
 
-#: ``status`` is ``'no_robust_push'`` when no verified push reaches this success_lower
-#: (the same value as :data:`seating_planner.execution.verification.ROBUST_LOWER`,
-#: without the import).
+#: ``status`` is ``'no_robust_push'`` unless the best verified push seats in at least
+#: ROBUST_RATE of its rollouts with a 95 % lower bound of at least ROBUST_LOWER (the same
+#: values as :data:`seating_planner.execution.verification.ROBUST_RATE` and
+#: ``ROBUST_LOWER``, without the import).  A rate of 0.86 on 64 rollouts (lower bound 0.75)
+#: is an honest figure, not a push a sensorless cell can rely on; the bound keeps a rate on
+#: a handful of rollouts (2 of 2: lower bound 0.34) from counting.
+ROBUST_RATE = 0.9
 ROBUST_LOWER = 0.5

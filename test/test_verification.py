@@ -363,3 +363,29 @@ def test_outline_gaps_agree_with_the_exact_geometry():
             expected = fixel_state(boundary, pose, scenario.fixels).gaps
             got = outline_gaps(outline(boundary), pose, positions, normals)
             np.testing.assert_allclose(got, expected, atol=atol)
+
+
+def test_a_push_below_ninety_percent_is_not_robust(monkeypatch):
+    # 28 of 32 (0.875, lower bound 0.72): an honest rate, not one a sensorless cell can rely
+    # on; 29 of 32 (0.906, lower bound 0.76) is robust
+    from seating_planner.execution import verified_plan
+    scenario = load_scenario(VERIFIED / 'l_bracket.yaml')
+    plan = verified_plan.verify_plan
+
+    def rated(seated):
+        def fake(scenario, points, fixels, **kwargs):
+            out = plan(replace(scenario, verify=replace(scenario.verify, rollouts=1,
+                                                        candidates=1)), points, fixels,
+                       **kwargs)
+            top = replace(out.points[0], success_rate=seated / 32, rollouts=32,
+                          success_lower=wilson_lower(seated, 32))
+            return replace(out, points=(top,) + out.points[1:])
+        return fake
+    monkeypatch.setattr(verified_plan, 'verify_plan', rated(28))
+    result = Planner().plan(scenario)
+    assert result.status == 'no_robust_push', result.message
+    assert 'the best seats in 88% of 32 rollouts (95 % lower bound 0.72; a robust push ' \
+        'seats in at least 90%)' in result.message
+    monkeypatch.setattr(verified_plan, 'verify_plan', rated(29))
+    result = Planner().plan(scenario)
+    assert result.status == 'ok', result.message

@@ -45,10 +45,11 @@ def _tolerance(claimed, n, oracle, m=64):
 #: What the plan must do, from the oracle's dense search (120 lines and vertex directions
 #: per tip, the best 5 confirmed on 64 draws; doc/verification.md) and from the oracle's
 #: rates of the planner's own pushes: 'robust': a push that seats >= 0.9 exists, and the
-#: top push must reach it; 'fair': the best found is below 0.9, and the top push must seat
-#: in at least 0.75 of the oracle's rollouts.  A plate straddling the bracket's notch or the
-#: curved part's shallow valley (source 'straddle') seats 64 / 64 in the oracle; its dense
-#: search, which has no such lines, finds 0.375 and 1.00 there.
+#: top push must reach it; 'fair': the best found is below 0.9, the plan says
+#: ``no_robust_push``, and its top push must seat in at least 0.75 of the oracle's
+#: rollouts.  A plate straddling the bracket's notch or the curved part's shallow valley
+#: (source 'straddle') seats 64 / 64 in the oracle; its dense search, which has no such
+#: lines, finds 0.375 and 1.00 there.
 EXPECTED = {
     ('rectangle_fixels', 'round'): 'robust',
     ('rectangle_fixels', 'flat'): 'robust',
@@ -138,8 +139,10 @@ def test_tip_claims_agree_with_the_independent_oracle(name, shape, scenario_file
     if expected == 'robust':
         assert result.status == 'ok' and rates[0] >= 0.9, (result.message, rates[0])
     else:
+        # no push seats >= 0.9: the plan says so, with a top push that still does its best
         assert expected == 'fair'
-        assert result.status == 'ok' and rates[0] >= 0.75, (result.message, rates[0])
+        assert result.status == 'no_robust_push' and rates[0] >= 0.75, \
+            (result.message, rates[0])
 
 
 @pytest.mark.slow

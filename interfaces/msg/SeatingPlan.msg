@@ -11,8 +11,9 @@ uint8 STATUS_INVALID_INPUT=2
 uint8 STATUS_DEGENERATE_FIXTURE=3
 uint8 STATUS_NO_PUSH_REGION=4
 uint8 STATUS_STALE_INPUT=5
-# Verification ran (action PlanVerifiedPushes) and no push reached a success
-# lower bound of 0.5; push_points are still listed, best first.
+# Verification ran (action PlanVerifiedPushes) and the best push does not seat in at
+# least 90 % of its rollouts with a success lower bound of 0.5; push_points are still
+# listed, best first.
 uint8 STATUS_NO_ROBUST_PUSH=6
 uint8 STATUS_INTERNAL_ERROR=255
 uint8 status
