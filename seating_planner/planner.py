@@ -28,7 +28,7 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 import numpy as np
 from seating_planner.dynamics.model import build_model, DiscreteModel, Problem
 from seating_planner.dynamics.rigid_multistep import fixels_from_problem, simulate_pushes
-from seating_planner.execution.config import FORCE_MODES
+from seating_planner.execution.config import FORCE_MODES, ROBUST_LOWER, ROBUST_RATE
 from seating_planner.input.scenario import check_limits, Scenario
 from seating_planner.pushing.push_region import compute_push_region, PushRegionResult, target_cone
 from seating_planner.pushing.ranking import PushPoint, rank_push_points
@@ -334,13 +334,3 @@ def check_certainty(problem: Problem, points: Sequence[PushPoint],
 def plan(scenario: Scenario, logger: Optional[Any] = None) -> PlanResult:
     """Plan one scenario with a fresh :class:`Planner`."""
     return Planner(logger).plan(scenario)
-
-
-#: ``status`` is ``'no_robust_push'`` unless the best verified push seats in at least
-#: ROBUST_RATE of its rollouts with a 95 % lower bound of at least ROBUST_LOWER (the same
-#: values as :data:`seating_planner.execution.verification.ROBUST_RATE` and
-#: ``ROBUST_LOWER``, without the import).  A rate of 0.86 on 64 rollouts (lower bound 0.75)
-#: is an honest figure, not a push a sensorless cell can rely on; the bound keeps a rate on
-#: a handful of rollouts (2 of 2: lower bound 0.34) from counting.
-ROBUST_RATE = 0.9
-ROBUST_LOWER = 0.5

@@ -25,6 +25,13 @@ MAX_ROLLOUTS = 10000
 MAX_VERIFY_CANDIDATES = 1000
 #: Most threads accepted by ``verify.threads``.
 MAX_THREADS = 64
+#: A verified push is robust (else the plan says ``'no_robust_push'``) when it seats in at
+#: least ROBUST_RATE of its rollouts with a 95 % lower bound of at least ROBUST_LOWER.  A
+#: rate of 0.86 on 64 rollouts (lower bound 0.75) is an honest figure, not a push a
+#: sensorless cell can rely on; the bound keeps a rate on a handful of rollouts (2 of 2:
+#: lower bound 0.34) from counting.
+ROBUST_RATE = 0.9
+ROBUST_LOWER = 0.5
 
 #: Default time budget of a verified plan [s] (:class:`VerifyConfig`): the shipped
 #: verified scenarios take well under a minute each on a 2-core machine.

@@ -71,10 +71,6 @@ TOP_UP_ROUNDS = 3
 POOL_ANGLE = 0.05
 #: Redraws allowed per perturbed start before giving up.
 MAX_REDRAWS = 1000
-#: A push counts as robust when it seats in at least ROBUST_RATE of its rollouts and its
-#: success_lower reaches ROBUST_LOWER.
-ROBUST_RATE = 0.9
-ROBUST_LOWER = 0.5
 #: Two-sided 95 % normal quantile of the Wilson bound.
 WILSON_Z = 1.959963984540054
 

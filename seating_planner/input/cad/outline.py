@@ -138,6 +138,20 @@ def _open(path: Path, units: Optional[str], field: str):
     return 'svg', doc, units or (named[0] if named else 'user units'), factor
 
 
+def _tolerance(tolerance, default: float, field: str, error: type) -> float:
+    """Return a user's ``{field}.tolerance`` [m], > 0 and finite (``default`` when None)."""
+    if tolerance is None:
+        return default
+    try:
+        value = float(tolerance)
+    except (TypeError, ValueError):
+        raise error(f'expected a number, got {tolerance!r}', field=f'{field}.tolerance') \
+            from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise error(f'must be > 0 [m], got {tolerance!r}', field=f'{field}.tolerance')
+    return value
+
+
 def _extent(loops: Sequence[Loop]) -> Tuple[np.ndarray, float]:
     pts = np.vstack([p.bounds() for loop in loops for p in loop.pieces])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -221,17 +235,8 @@ def read_outline(path: Union[str, Path], layer: Optional[str] = None,
     if not extent > 0.0:
         raise GeometryError(f'the curves of {path.name} span no area', field=field)
     join = JOIN_RELATIVE * extent
-    if tolerance is None:
-        tol_m = DEFAULT_RELATIVE_TOLERANCE * extent * factor
-    else:
-        try:
-            tol_m = float(tolerance)
-        except (TypeError, ValueError):
-            raise ScenarioError(f'expected a number, got {tolerance!r}',
-                                field=f'{field}.tolerance') from None
-        if not (math.isfinite(tol_m) and tol_m > 0.0):
-            raise ScenarioError(f'must be > 0 [m], got {tolerance!r}',
-                                field=f'{field}.tolerance')
+    tol_m = _tolerance(tolerance, DEFAULT_RELATIVE_TOLERANCE * extent * factor, field,
+                       ScenarioError)
     tol_units = tol_m / factor
     loops = chain(entities, join, unit if kind == 'dxf' else unit, field)
     try:
@@ -379,16 +384,7 @@ def read_pins(path: Union[str, Path], layer: str, outline: Outline,
     if not raw:
         raise GeometryError(f'no pins (POINT or CIRCLE) on layer {layer!r} of {path.name}',
                             field=f'{field}.layer')
-    if tolerance is None:
-        tol = DEFAULT_PIN_RELATIVE_TOLERANCE * outline.size
-    else:
-        try:
-            tol = float(tolerance)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f'expected a number, got {tolerance!r}',
-                                    field=f'{field}.tolerance') from None
-        if not (math.isfinite(tol) and tol > 0.0):
-            raise InvalidInputError(f'must be > 0 [m], got {tolerance!r}',
-                                    field=f'{field}.tolerance')
+    tol = _tolerance(tolerance, DEFAULT_PIN_RELATIVE_TOLERANCE * outline.size, field,
+                     InvalidInputError)
     return [pin_fixel(outline, name, outline.to_part(centre, factor), radius * factor, tol,
                       field) for name, centre, radius in raw]
