@@ -10,6 +10,7 @@ from problems import EXAMPLE2_NORMALS, EXAMPLE2_POINTS, SCENARIOS
 import pytest
 from scipy.optimize import nnls
 from seating_planner.errors import InvalidInputError
+from seating_planner.execution import jamming
 from seating_planner.execution.jamming import (
     can_hold, held_wrench, jam_friction_share, jamming_subset, predict_jam)
 from seating_planner.pushing.candidates import Candidate
@@ -145,6 +146,37 @@ def test_lp_answer_matches_an_nnls_oracle(problem):
             if res <= 1e-9 and expect is None:
                 expect = subset
     assert jamming_subset(points, normals, mu, wrench) == expect
+
+
+@settings(max_examples=300)
+@given(friction_problems())
+def test_the_nnls_decision_is_the_lp_answer(problem):
+    """Cone membership decided by NNLS first is the LP's answer, for every subset."""
+    points, normals, mu, wrench = problem
+    generators, owner, target = jamming._prepare(points, normals, mu, wrench)
+    for k in range(1, len(points) + 1):
+        for subset in itertools.combinations(range(len(points)), k):
+            cols = np.isin(owner, subset)
+            assert jamming._balances(generators[:, cols], target) == \
+                jamming._balances_lp(generators[:, cols], target)
+
+
+def test_a_target_on_the_surface_of_the_cone_is_left_to_the_lp(monkeypatch):
+    """Residual (0, a, a), a = 6e-8: L2 8.5e-8 <= 1e-7 < L1 1.2e-7, so the LP decides."""
+    generators = np.array([[1.0], [0.0], [0.0]])
+    calls = []
+
+    def lp(g, t):
+        calls.append(t)
+        return False
+    monkeypatch.setattr(jamming, '_balances_lp', lp)
+    a = 6e-8
+    assert not jamming._balances(generators, np.array([1.0, -a, -a]))
+    assert len(calls) == 1
+    # clearly inside (residual 0) and clearly outside (L2 1e-3): NNLS alone
+    assert jamming._balances(generators, np.array([2.0, 0.0, 0.0]))
+    assert not jamming._balances(generators, np.array([1.0, 1e-3, 0.0]))
+    assert len(calls) == 1
 
 
 def test_held_wrench_of_a_turned_part():

@@ -5,7 +5,8 @@ A held push (a constant wrench, see :mod:`seating_planner.pushing.candidates`) j
 when the part comes to rest on some of the intended contacts with another
 gap still open.  :func:`jamming_subset` asks the static question at given
 contacts: does a proper subset of them balance the held wrench with forces
-inside their friction cones?  It is an LP per subset (scipy's HiGHS).
+inside their friction cones?  It is an LP per subset (scipy's HiGHS), decided by NNLS
+first wherever that settles it.
 """
 
 import itertools
@@ -14,7 +15,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linprog
+from scipy.optimize import linprog, nnls
 
 from seating_planner.dynamics.model import contact_jacobians, Fixel
 from seating_planner.errors import InvalidInputError, SolverError
@@ -83,10 +84,30 @@ def _balances(generators: np.ndarray, target: np.ndarray) -> bool:
     r"""
     Return whether ``target`` lies in the cone of the columns of ``generators``.
 
-    Solves :math:`\min \mathbf{1}^T (s^+ + s^-)` subject to
-    :math:`G \lambda + s^+ - s^- = w`, :math:`\lambda, s^\pm \ge 0` (always
-    feasible) and compares the optimum with :data:`BALANCE_TOLERANCE`.
+    The answer is the LP's: :math:`r_1^* = \min \mathbf{1}^T (s^+ + s^-)` subject
+    to :math:`G \lambda + s^+ - s^- = w`, :math:`\lambda, s^\pm \ge 0` (always
+    feasible), compared with :data:`BALANCE_TOLERANCE`.  It is decided first by
+    the NNLS minimiser :math:`\lambda_2` of :math:`\|G \lambda - w\|_2` (about
+    100 times faster than the LP, which the candidate order of a verified plan
+    solves hundreds of times): :math:`\|G\lambda_2 - w\|_1 \ge r_1^* \ge
+    \|G\lambda_2 - w\|_2`, so an L1 residual of :math:`\lambda_2` within the
+    tolerance means inside, an L2 residual beyond it outside, and only in between
+    (a target within about 1e-7 of the cone's surface) is the LP solved.
     """
+    try:
+        lam, l2 = nnls(generators, target)
+    except RuntimeError:            # no convergence: the LP decides
+        lam, l2 = None, 0.0
+    if lam is not None:
+        if float(np.sum(np.abs(generators @ lam - target))) <= BALANCE_TOLERANCE:
+            return True
+        if l2 > BALANCE_TOLERANCE:
+            return False
+    return _balances_lp(generators, target)
+
+
+def _balances_lp(generators: np.ndarray, target: np.ndarray) -> bool:
+    """Return the LP answer of :func:`_balances`."""
     g = generators.shape[1]
     a_eq = np.hstack([generators, np.eye(3), -np.eye(3)])
     cost = np.concatenate([np.zeros(g), np.ones(6)])
