@@ -13,7 +13,8 @@ import pytest
 from seating_planner.errors import InvalidInputError, ScenarioError
 from seating_planner.execution.mujoco_model import outline
 from seating_planner.execution.tip import plan_line, sweep, TipConfig, TipExecution
-from seating_planner.execution.verification import hold_force, PushSpec, RolloutEngine
+from seating_planner.execution.verification import (
+    draw_perturbations, hold_force, PushSpec, RolloutEngine)
 from seating_planner.execution.verified_plan import push_line, scenario_tip
 from seating_planner.geometry import pose_matrix
 from seating_planner.pushing.candidates import (
@@ -130,6 +131,39 @@ def test_the_tip_stays_on_its_line_unless_the_robot_is_compliant(stiffness):
     else:
         assert off_line.max() > 1e-4
     assert outcomes[0] is not None and np.all(np.isfinite(outcomes[0].tip))
+
+
+def _batch(engine, scenario, specs, n):
+    part, verify = scenario.problem.part, scenario.verify
+    draws = draw_perturbations(part, scenario.fixels, n, verify.pose_uncertainty,
+                               verify.friction_uncertainty, 5, scenario.pusher.friction,
+                               verify.pusher_friction_uncertainty)
+    jobs = [(spec, j, draws.poses[j], draws.friction[j], draws.pusher_friction[j])
+            for spec in specs for j in range(n)]
+    outcomes, _ = engine.run(jobs)
+    return [(o.kind, o.time, tuple(o.pose)) for o in outcomes]
+
+
+def test_a_batch_ends_each_rollout_where_a_check_of_every_rollout_would():
+    """The batch-wide test of which rollouts may have ended, and the reused model copies."""
+    scenario = load_scenario(RECTANGLE)
+    part = scenario.problem.part
+    force = hold_force(part)
+    specs = [PushSpec(np.array([0.9, 1.0]), np.array([0.0, -1.0]), force),
+             PushSpec(np.array([1.5, -0.09]), np.array([-1.0, 0.0]), force),
+             PushSpec(np.array([-0.6, 1.0]), np.array([0.6, -0.8]), force)]
+    tip = scenario_tip(scenario)
+    with RolloutEngine(part, scenario.fixels, 'hold', 1e-3 * part.boundary.scale,
+                       nthread=2, tip=tip) as engine:
+        batched = _batch(engine, scenario, specs, 6)
+        again = _batch(engine, scenario, specs[::-1], 6)      # the copies set for other pushes
+    with RolloutEngine(part, scenario.fixels, 'hold', 1e-3 * part.boundary.scale,
+                       nthread=2, tip=tip) as engine:
+        engine._may_end = lambda out, start, contact: np.ones(len(out), dtype=bool)
+        every = _batch(engine, scenario, specs, 6)
+    assert len({kind for kind, _, _ in every}) >= 2
+    assert batched == every
+    assert again == every[12:] + every[6:12] + every[:6]
 
 
 def test_notches_and_the_spread_order():

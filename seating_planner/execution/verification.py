@@ -327,6 +327,7 @@ class RolloutEngine:
         self._datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
         self._pool = rollout.Rollout(nthread=self.nthread)
         self._models: dict = {}
+        self._slots: list = []
         self._lines: dict = {}
         self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.nstate = int(mujoco.mj_stateSize(self.model, self._spec))
@@ -362,12 +363,14 @@ class RolloutEngine:
         return line
 
     def model_for(self, key: int, friction: np.ndarray, spec: Optional[PushSpec] = None,
-                  pusher_friction: float = 0.0):
+                  pusher_friction: float = 0.0, slot: Optional[int] = None):
         """
         Return a copy of the model with the fixels' friction set (kept per draw ``key``).
 
         With a tip, the copy also carries the push: the tip's line, its damping (the
-        approach speed limit) and the pusher's friction (a new copy per push and draw).
+        approach speed limit) and the pusher's friction.  Each rollout of a batch has
+        its own copy: ``slot`` names it (copies are kept and set again for the next
+        batch; every field a push sets is set each time), None a new one.
         """
         if self.tip is None:
             model = self._models.get(key)
@@ -375,7 +378,14 @@ class RolloutEngine:
                 model = self._copy(friction)
                 self._models[key] = model
             return model
-        model = self._copy(friction)
+        if slot is None:
+            model = self._copy(friction)
+        else:
+            while len(self._slots) <= slot:
+                self._slots.append(self._copy(friction))
+            model = self._slots[slot]
+            for geom, mu in zip(self.built.fixel_geoms, friction):
+                model.geom_friction[geom, 0] = mu
         body = self.built.tip
         line = self.line(spec)
         angle = math.atan2(float(line.direction[1]), float(line.direction[0]))
@@ -442,9 +452,10 @@ class RolloutEngine:
             spec, key, pose, friction = job[:4]
             pusher = float(job[4]) if len(job) > 4 else 0.0
             states[i], controls[i, 0] = self.initial(spec, pose)
-            models.append(self.model_for(key, friction, spec, pusher))
+            models.append(self.model_for(key, friction, spec, pusher, slot=i))
             lines.append(self.line(spec) if self.tip is not None else None)
         start = states[:, 1:4].copy()
+        contact = np.array([np.inf if line is None else line.contact for line in lines])
         outcomes: List[Optional[RolloutOutcome]] = [None] * n
         qpos = slice(1, 1 + self.nq)
         paths = [[states[i, qpos].copy()] for i in range(n)] if record else []
@@ -459,14 +470,16 @@ class RolloutEngine:
                 [models[i] for i in active], self._datas, states[active], controls[active],
                 control_spec=int(mujoco.mjtState.mjSTATE_QFRC_APPLIED), nstep=nstep)
             steps += nstep
+            last = steps >= max_steps
+            ending = self._may_end(out, start[active], contact[active]) | last
             still = []
             for row, i in enumerate(active):
                 traj = out[row]
                 if record:
                     paths[i].append(traj[:, qpos].copy())
                 states[i] = traj[-1]
-                result = self._classify(traj, start[i], steps * dt, steps >= max_steps, dt,
-                                        lines[i])
+                result = self._classify(traj, start[i], steps * dt, last, dt, lines[i]) \
+                    if ending[row] else None
                 if result is None:
                     still.append(i)
                 else:
@@ -489,6 +502,28 @@ class RolloutEngine:
             across = np.array([-line.direction[1], line.direction[0]])
             out = out + qpos[..., 4][..., None] * across
         return out
+
+    def _may_end(self, out: np.ndarray, start: np.ndarray, contact: np.ndarray) -> np.ndarray:
+        """
+        Return which rollouts of a chunk ``out (n, steps, state)`` may have ended.
+
+        The tests of :meth:`_classify` (left, or at rest over the last REST_STEPS),
+        for the whole batch at once and with a margin of 1e-9, so that only these
+        rows need :meth:`_classify`.
+        """
+        slack = 1.0 - 1e-9
+        pose = out[:, -1, 1:4]
+        far = np.hypot(pose[:, 0], pose[:, 1]) > slack * (
+            LEAVE_FACTOR * np.hypot(start[:, 0], start[:, 1]) + LEAVE_RTOL * self.size)
+        turned = np.abs(pose[:, 2]) > slack * (LEAVE_FACTOR * np.abs(start[:, 2]) + LEAVE_ANGLE)
+        tail = out[:, -REST_STEPS:, 1 + self.nq:1 + self.nq + 3]
+        speed = np.hypot(tail[..., 0], tail[..., 1]) + np.abs(tail[..., 2]) * self.size
+        if self.tip is not None:
+            tip_speed = np.abs(out[:, -REST_STEPS:, 1 + self.nq + self.built.tip.dof])
+            held = out[:, -1, 4] <= contact + 2.0 * self.size
+            speed = np.where(held[:, None], np.maximum(speed, tip_speed), speed)
+        resting = np.all(speed * slack < self.v_rest, axis=1)
+        return far | turned | resting
 
     def _speed(self, traj: np.ndarray) -> np.ndarray:
         vel = traj[:, 1 + self.nq:1 + self.nq + 3]
