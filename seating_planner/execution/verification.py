@@ -54,7 +54,9 @@ SCREEN_ROLLOUTS = 8
 #: that seats in 0.9 of all draws is dropped so with probability 0.004).
 RACE_ROLLOUTS = 4
 RACE_MIN_SEATED = 2
-#: At most this many candidates are screened (in the order given).
+#: At most this many candidates are screened (in the order given, which covers the
+#: boundary early): with a tip, the top push of 48 seats within 0.03 of that of 192 in
+#: the independent oracle on the shipped scenarios (benchmarks/study_search_quality.py).
 MAX_SCREENED = 48
 #: Refinement: rounds of local search after screening, and how many of the best
 #: screened pushes get neighbours in each round.

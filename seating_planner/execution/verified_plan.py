@@ -34,9 +34,6 @@ REFINE_STEPS = ((0.25, 0.5), (0.125,), (0.0625,))
 #: Neighbourhood of the tie-break between equally verified pushes, times the spacing.
 POOL_SPACING = 0.25
 
-#: With a tip, this many candidates are screened (rollouts of a tip are cheap, and what a
-#: tip can do is not what the one-step model names: the search must be wider).
-TIP_SCREENED = 160
 #: With a tip, boundary candidates every perimeter / TIP_SAMPLES (robust stretches of a
 #: curved part are a few centimetres long: perimeter / 64 stepped over one).
 TIP_SAMPLES = 128
@@ -232,7 +229,6 @@ def verify_plan(scenario, points: Sequence[PushPoint], fixels,
                         deadline=deadline, neighbours=neighbours,
                         pool_radius=POOL_SPACING * boundary.perimeter / 64,
                         threads=verify.threads, tip=tip,
-                        max_screened=None if tip is None else TIP_SCREENED,
                         pusher_friction=scenario.pusher.friction,
                         pusher_uncertainty=verify.pusher_friction_uncertainty)
     return VerifiedPushes(points=tuple(_ranked(run.trials, tol, verify.rollouts)),
