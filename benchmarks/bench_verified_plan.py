@@ -6,9 +6,11 @@ cell's errors, 32 rollouts per push): the verified plan's wall time (median of
 ``--repeats`` runs), a replan with the part moved by 1 % of its size, and where the
 time goes -- the share of the wall time spent inside MuJoCo's rollouts, the MuJoCo
 steps per plan, the rollouts per screened candidate -- and how long a plan takes to
-stop once it is asked to (``should_stop`` turns true 3 s into the plan).
+stop once it is asked to (``should_stop`` turns true 1 s into the plan); the status and
+top push of the plan and of the replan.
 
-Usage: ``.venv/bin/python benchmarks/bench_verified_plan.py [--repeats N] [--only NAME]``
+Usage: ``.venv/bin/python benchmarks/bench_verified_plan.py [--repeats N] [--only NAME]``;
+the baseline: the same command with ``PYTHONPATH`` a checkout of the baseline commit
 (about 5 minutes per repeat on the 2-core machine).  Figures depend on the machine and
 its load: the machine, date and load average are printed.
 """
@@ -19,9 +21,11 @@ from pathlib import Path
 import platform
 import re
 import statistics
+import subprocess
 import time
 
 from mujoco import rollout
+import seating_planner
 from seating_planner.input.scenario import load_scenario
 from seating_planner.planner import Planner
 import yaml
@@ -31,7 +35,7 @@ NAMES = ('rectangle_fixels', 'l_bracket', 'curved_bspline')
 #: What a verified plan's message says it did.
 COUNTS = re.compile(r'verified (\d+) of (\d+) candidate pushes with (\d+) MuJoCo rollouts')
 #: The stop request of the cancel measurement comes this long into the plan [s].
-CANCEL_AFTER = 3.0
+CANCEL_AFTER = 1.0
 
 
 class _Meter:
@@ -71,6 +75,23 @@ def _plan(meter: _Meter, scenario, should_stop=None):
     return time.perf_counter() - start, result
 
 
+def _commit() -> str:
+    """Return the git commit of the seating_planner imported (the baseline is another)."""
+    folder = Path(seating_planner.__file__).resolve().parent
+    try:
+        return subprocess.run(['git', '-C', str(folder), 'rev-parse', '--short', 'HEAD'],
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return str(folder)
+
+
+def _top(result) -> str:
+    top = result.push_points[0]
+    x, y = top.position
+    return (f'{result.status} {top.source} ({x:.3f}, {y:.3f}) {top.success_rate:.2f} '
+            f'({top.rollouts})')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeats', type=int, default=1, help='cold plans per scenario')
@@ -81,11 +102,11 @@ def main() -> None:
     print(f'bench_verified_plan: {platform.node()} {platform.machine()}, '
           f'Python {platform.python_version()}, '
           f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, '
-          f'load average {load}')
+          f'load average {load}; seating_planner at {_commit()}')
     meter = _Meter()
     print(f'{"scenario":<18} {"plan p50 [s]":>12} {"replan [s]":>10} {"MuJoCo/wall":>11} '
           f'{"steps":>10} {"rollouts":>8} {"screened":>8} {"per cand":>8} '
-          f'{"stop [s]":>8}  top push')
+          f'{"stop [s]":>8}  top push (rollouts); the replan\'s')
     for name in NAMES:
         if args.only and name != args.only:
             continue
@@ -99,7 +120,7 @@ def main() -> None:
             steps = meter.steps
         found = COUNTS.search(result.message)
         screened, done = (int(found.group(1)), int(found.group(3))) if found else (0, 0)
-        replan, _ = _plan(meter, _moved(path, 0.01))
+        replan, moved = _plan(meter, _moved(path, 0.01))
         asked = []
         start = time.perf_counter()
 
@@ -110,11 +131,10 @@ def main() -> None:
             return True
         _plan(meter, scenario, should_stop=stop)
         latency = time.perf_counter() - asked[0] if asked else float('nan')
-        top = result.push_points[0]
         print(f'{name:<18} {statistics.median(times):>12.1f} {replan:>10.1f} '
               f'{statistics.median(share):>11.2f} {steps:>10d} {done:>8d} {screened:>8d} '
               f'{(done / screened if screened else float("nan")):>8.1f} {latency:>8.2f}  '
-              f'{top.source} {top.success_rate:.2f} ({top.rollouts})')
+              f'{_top(result)}; replan {_top(moved)}')
 
 
 if __name__ == '__main__':
