@@ -93,7 +93,10 @@ def main() -> None:
         large, large_wall = _plan(scenario, FACTOR, args.screened)
         claims = [(p, _oracle(path, p, size, args.rollouts, error))
                   for p in plan.push_points if p.rollouts]
-        top, top_rate = claims[0]
+        top = plan.push_points[0]
+        top_rate = next((r for p, r in claims if p is top), None)
+        if top_rate is None:        # the top push was not rolled out (no verification)
+            top_rate = _oracle(path, top, size, args.rollouts, error)
         large_top = large.push_points[0]
         large_rate = _oracle(path, large_top, size, args.rollouts, error)
         gap = large_rate - top_rate

@@ -177,6 +177,18 @@ def test_a_target_on_the_surface_of_the_cone_is_left_to_the_lp(monkeypatch):
     assert jamming._balances(generators, np.array([2.0, 0.0, 0.0]))
     assert not jamming._balances(generators, np.array([1.0, 1e-3, 0.0]))
     assert len(calls) == 1
+    # no columns: the LP (the empty cone holds only the origin)
+    assert not jamming._balances(np.zeros((3, 0)), np.array([1.0, 0.0, 0.0]))
+    assert len(calls) == 2
+
+
+def test_between_the_two_residuals_the_lp_answers():
+    """L2 8.5e-8 would say inside, L1 1.2e-7 says outside: the answer is outside."""
+    generators = np.array([[1.0], [0.0], [0.0]])
+    for a in (5.5e-8, 6e-8, 7e-8):
+        target = np.array([1.0, -a, -a])
+        assert not jamming._balances_lp(generators, target)
+        assert not jamming._balances(generators, target)
 
 
 def test_held_wrench_of_a_turned_part():

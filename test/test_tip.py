@@ -6,6 +6,8 @@ The first contact of a swept tip is checked against ``mujoco_oracle.first_contac
 lines; the rest are known answers of the shipped scenarios.
 """
 
+from dataclasses import replace
+
 import mujoco_oracle
 import numpy as np
 from problems import SCENARIOS
@@ -133,10 +135,10 @@ def test_the_tip_stays_on_its_line_unless_the_robot_is_compliant(stiffness):
     assert outcomes[0] is not None and np.all(np.isfinite(outcomes[0].tip))
 
 
-def _batch(engine, scenario, specs, n):
+def _batch(engine, scenario, specs, n, seed):
     part, verify = scenario.problem.part, scenario.verify
     draws = draw_perturbations(part, scenario.fixels, n, verify.pose_uncertainty,
-                               verify.friction_uncertainty, 5, scenario.pusher.friction,
+                               verify.friction_uncertainty, seed, scenario.pusher.friction,
                                verify.pusher_friction_uncertainty)
     jobs = [(spec, j, draws.poses[j], draws.friction[j], draws.pusher_friction[j])
             for spec in specs for j in range(n)]
@@ -152,18 +154,25 @@ def test_a_batch_ends_each_rollout_where_a_check_of_every_rollout_would():
     specs = [PushSpec(np.array([0.9, 1.0]), np.array([0.0, -1.0]), force),
              PushSpec(np.array([1.5, -0.09]), np.array([-1.0, 0.0]), force),
              PushSpec(np.array([-0.6, 1.0]), np.array([0.6, -0.8]), force)]
+    # the second batch sets every field of a copy to another value: line, force (the
+    # damping), each draw's fixel and pusher friction
+    other = [replace(spec, magnitude=spec.magnitude * k)
+             for spec, k in zip(specs[::-1], (1.4, 0.8, 1.2))]
     tip = scenario_tip(scenario)
-    with RolloutEngine(part, scenario.fixels, 'hold', 1e-3 * part.boundary.scale,
-                       nthread=2, tip=tip) as engine:
-        batched = _batch(engine, scenario, specs, 6)
-        again = _batch(engine, scenario, specs[::-1], 6)      # the copies set for other pushes
-    with RolloutEngine(part, scenario.fixels, 'hold', 1e-3 * part.boundary.scale,
-                       nthread=2, tip=tip) as engine:
+    tol = 1e-3 * part.boundary.scale
+
+    def every_row(engine):
         engine._may_end = lambda out, start, contact: np.ones(len(out), dtype=bool)
-        every = _batch(engine, scenario, specs, 6)
-    assert len({kind for kind, _, _ in every}) >= 2
-    assert batched == every
-    assert again == every[12:] + every[6:12] + every[:6]
+        return engine
+
+    with RolloutEngine(part, scenario.fixels, 'hold', tol, nthread=2, tip=tip) as engine:
+        first = _batch(engine, scenario, specs, 6, seed=5)
+        second = _batch(engine, scenario, other, 6, seed=7)     # on the copies of the first
+    with RolloutEngine(part, scenario.fixels, 'hold', tol, nthread=2, tip=tip) as engine:
+        assert first == _batch(every_row(engine), scenario, specs, 6, seed=5)
+    with RolloutEngine(part, scenario.fixels, 'hold', tol, nthread=2, tip=tip) as engine:
+        assert second == _batch(every_row(engine), scenario, other, 6, seed=7)
+    assert len({kind for kind, _, _ in first + second}) >= 2
 
 
 def test_notches_and_the_spread_order():

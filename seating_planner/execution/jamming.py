@@ -92,8 +92,12 @@ def _balances(generators: np.ndarray, target: np.ndarray) -> bool:
     solves hundreds of times): :math:`\|G\lambda_2 - w\|_1 \ge r_1^* \ge
     \|G\lambda_2 - w\|_2`, so an L1 residual of :math:`\lambda_2` within the
     tolerance means inside, an L2 residual beyond it outside, and only in between
-    (a target within about 1e-7 of the cone's surface) is the LP solved.
+    (a target within about 1e-7 of the cone's surface) is the LP solved.  There the
+    LP's answer is HiGHS's, to its own feasibility tolerance of 1e-7.  No columns: the
+    LP (scipy's NNLS would not return on an empty matrix).
     """
+    if generators.shape[1] == 0:
+        return _balances_lp(generators, target)
     try:
         lam, l2 = nnls(generators, target)
     except RuntimeError:            # no convergence: the LP decides
