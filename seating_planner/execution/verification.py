@@ -12,6 +12,7 @@ bound.  See ``doc/verification.md``.
 """
 
 from collections import Counter
+import copy
 from dataclasses import dataclass, field
 import math
 import time
@@ -384,10 +385,9 @@ class RolloutEngine:
             model = self._copy(friction)
         else:
             while len(self._slots) <= slot:
-                self._slots.append(self._copy(friction))
+                self._slots.append(copy.copy(self.model))
             model = self._slots[slot]
-            for geom, mu in zip(self.built.fixel_geoms, friction):
-                model.geom_friction[geom, 0] = mu
+            self._set_friction(model, friction)
         body = self.built.tip
         line = self.line(spec)
         angle = math.atan2(float(line.direction[1]), float(line.direction[0]))
@@ -398,11 +398,13 @@ class RolloutEngine:
         return model
 
     def _copy(self, friction: np.ndarray):
-        import copy
         model = copy.copy(self.model)
+        self._set_friction(model, friction)
+        return model
+
+    def _set_friction(self, model, friction: np.ndarray) -> None:
         for geom, mu in zip(self.built.fixel_geoms, friction):
             model.geom_friction[geom, 0] = mu
-        return model
 
     def initial(self, spec: PushSpec, pose: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Return the initial state and the applied generalized force of a rollout."""
@@ -515,38 +517,45 @@ class RolloutEngine:
         """
         slack = 1.0 - 1e-9
         pose = out[:, -1, 1:4]
-        far = np.hypot(pose[:, 0], pose[:, 1]) > slack * (
-            LEAVE_FACTOR * np.hypot(start[:, 0], start[:, 1]) + LEAVE_RTOL * self.size)
-        turned = np.abs(pose[:, 2]) > slack * (LEAVE_FACTOR * np.abs(start[:, 2]) + LEAVE_ANGLE)
-        tail = out[:, -REST_STEPS:, 1 + self.nq:1 + self.nq + 3]
-        speed = np.hypot(tail[..., 0], tail[..., 1]) + np.abs(tail[..., 2]) * self.size
+        far_limit, turn_limit = self._leave_limits(start)
+        far = np.hypot(pose[:, 0], pose[:, 1]) > slack * far_limit
+        turned = np.abs(pose[:, 2]) > slack * turn_limit
+        tail = out[:, -REST_STEPS:]
+        speed = self._speed(tail)
         if self.tip is not None:
-            tip_speed = np.abs(out[:, -REST_STEPS:, 1 + self.nq + self.built.tip.dof])
             held = out[:, -1, 4] <= contact + 2.0 * self.size
-            speed = np.where(held[:, None], np.maximum(speed, tip_speed), speed)
+            speed = np.where(held[:, None], np.maximum(speed, self._tip_speed(tail)), speed)
         resting = np.all(speed * slack < self.v_rest, axis=1)
         return far | turned | resting
 
     def _speed(self, traj: np.ndarray) -> np.ndarray:
-        vel = traj[:, 1 + self.nq:1 + self.nq + 3]
-        return np.hypot(vel[:, 0], vel[:, 1]) + np.abs(vel[:, 2]) * self.size
+        """Return the part's speed bound ``|v| + |omega| size`` of states ``(..., state)``."""
+        vel = traj[..., 1 + self.nq:1 + self.nq + 3]
+        return np.hypot(vel[..., 0], vel[..., 1]) + np.abs(vel[..., 2]) * self.size
+
+    def _tip_speed(self, traj: np.ndarray) -> np.ndarray:
+        """Return the tip's speed along its line of states ``(..., state)``."""
+        return np.abs(traj[..., 1 + self.nq + self.built.tip.dof])
+
+    def _leave_limits(self, start: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the distance from the goal [m] and the turn [rad] past which a part left."""
+        return (LEAVE_FACTOR * np.hypot(start[..., 0], start[..., 1]) + LEAVE_RTOL * self.size,
+                LEAVE_FACTOR * np.abs(start[..., 2]) + LEAVE_ANGLE)
 
     def _classify(self, traj: np.ndarray, start: np.ndarray, t_end: float, last: bool,
                   dt: float, line: Optional[Line] = None) -> Optional[RolloutOutcome]:
         pose = traj[-1, 1:4]
         tip = None if line is None else self.tip_position(line, traj[-1, 1:1 + self.nq])
-        far = float(np.hypot(*pose[:2])) > LEAVE_FACTOR * float(np.hypot(*start[:2])) + \
-            LEAVE_RTOL * self.size
-        if far or abs(pose[2]) > LEAVE_FACTOR * abs(start[2]) + LEAVE_ANGLE:
+        far_limit, turn_limit = self._leave_limits(start)
+        if np.hypot(pose[0], pose[1]) > far_limit or abs(pose[2]) > turn_limit:
             return RolloutOutcome('left', t_end, np.full(len(self.fixels), np.nan), pose.copy(),
                                   tip=tip)
         speed = self._speed(traj)
         if line is not None:
             # the part is at rest once the tip is too, or has gone past it (slipped off)
-            tip_speed = np.abs(traj[:, 1 + self.nq + self.built.tip.dof])
             passed = traj[-1, 4] > line.contact + 2.0 * self.size
             if not passed:
-                speed = np.maximum(speed, tip_speed)
+                speed = np.maximum(speed, self._tip_speed(traj))
         resting = bool(np.all(speed[-REST_STEPS:] < self.v_rest))
         if not resting and not last:
             return None
