@@ -70,9 +70,10 @@ def serve_trigger(params_file: Path, scenario: Optional[Path]) -> int:
     the cost of carrying a plan's request and response through rclpy and the
     middleware, with no planning.
     """
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from seating_planner.planner import Planner
     from seating_planner.ros.node import spin
+    from seating_planner.ros.stop_signals import StopSignals
     from seating_planner.ros.params import DEFAULTS, NodeConfig
     if scenario is not None:
         use_scenario(scenario, params_file.parent)
@@ -80,24 +81,23 @@ def serve_trigger(params_file: Path, scenario: Optional[Path]) -> int:
     fixels = ma.fixels_from_msgs(INPUT['fixels'], 'fixels', config.default_fixel_friction)
     canned = PlanSeating.Response()
     ma.plan_to_msg(Planner().plan(config.scenario(INPUT['pose'], fixels)), canned)
-    rclpy.init()
-    node = rclpy.create_node('bench_trigger_server')
+    with StopSignals() as signals:  # as the node's main: no rclpy handlers, no race at exit
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node('bench_trigger_server')
 
-    def answer(request, response):
-        response.success = True
-        return response
-    node.create_service(Trigger, '/bench_trigger', answer)
-    node.create_service(PlanSeating, '/bench_canned_plan', lambda request, response: canned)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        spin(executor, node.context)  # the node's own loop (exits reliably on SIGTERM)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        def answer(request, response):
+            response.success = True
+            return response
+        node.create_service(Trigger, '/bench_trigger', answer)
+        node.create_service(PlanSeating, '/bench_canned_plan', lambda request, response: canned)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            spin(executor, node.context, signals.stop_requested)  # the node's own loop
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 

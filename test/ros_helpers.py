@@ -87,6 +87,8 @@ def domain_env(domain: int) -> dict:
     """Return a copy of ``os.environ`` for a subprocess in ROS domain ``domain`` (localhost)."""
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
+    # A crash of the child (SIGSEGV, SIGABRT) prints every thread's Python stack on its stderr.
+    env['PYTHONFAULTHANDLER'] = '1'
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.pop('ROS_STATIC_PEERS', None)
     return env

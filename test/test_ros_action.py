@@ -10,7 +10,7 @@ report until the test has done what it must do while the goal runs (call
 a condition (``rh.DEADLINE`` only stops a hang).
 """
 
-from contextlib import ExitStack
+from contextlib import contextmanager, ExitStack
 import dataclasses
 import math
 import signal
@@ -436,16 +436,16 @@ def test_goal_errors_name_the_goal_field():
     assert info.value.field == 'pose_uncertainty[1]'
 
 
-def test_destroy_node_stops_the_running_goal_before_its_executor():
+@contextmanager
+def _destroying_during_a_goal(give_up=lambda: False):
     """
-    destroy_node ends a running goal (after its batch) before it stops the action's executor.
+    Yield ``(harness, node, gate, destroyer, errors, ended)``: destroy_node running under a goal.
 
-    As ``main`` after a signal, but with the context alive: the node's executor
-    is stopped first, then ``destroy_node`` runs while a goal is held in its
-    progress report.  It must wait for the goal (the executor still up, so a new
-    goal is refused rather than lost), and the goal ends ABORTED as stopped by
-    the shutdown.  Before, the executor was shut down under the running goal,
-    which then failed on it ("exception was never retrieved").
+    As ``main`` after a signal: the node's executor is stopped first, then
+    ``destroy_node(give_up)`` runs in a thread (``destroyer``; what it raises
+    goes to ``errors``) while a goal is held in its progress report by
+    ``gate``; ``ended`` collects ``(result, status)`` of each goal that ends.
+    Yields once ``destroy_node`` has begun.
     """
     with ExitStack() as stack:
         ctx = stack.enter_context(rh.ros_context(DOMAIN))
@@ -482,12 +482,26 @@ def test_destroy_node_stops_the_running_goal_before_its_executor():
 
         def destroy():
             try:
-                node.destroy_node()
+                node.destroy_node(give_up=give_up)
             except BaseException as exc:  # reported below, not lost in the thread
                 errors.append(exc)
         destroyer = threading.Thread(target=destroy, daemon=True)
         destroyer.start()
+        stack.callback(destroyer.join, rh.DEADLINE)
         harness.spin_until(node._stopping.is_set, 'destroy_node to begin')
+        yield harness, node, gate, destroyer, errors, ended
+
+
+def test_destroy_node_stops_the_running_goal_before_its_executor():
+    """
+    destroy_node ends a running goal (after its batch) before it stops the action's executor.
+
+    It must wait for the goal (the executor still up, so a new goal is refused
+    rather than lost), and the goal ends ABORTED as stopped by the shutdown.
+    Before, the executor was shut down under the running goal, which then
+    failed on it ("exception was never retrieved").
+    """
+    with _destroying_during_a_goal() as (harness, node, gate, destroyer, errors, ended):
         # The goal is held by the gate: destroy_node waits, the action still serves.
         assert destroyer.is_alive() and not node._action_stop.is_set()
         refused = harness.action.send_goal_async(make_goal(**SMALL))
@@ -499,6 +513,27 @@ def test_destroy_node_stops_the_running_goal_before_its_executor():
         ((result, status),) = ended
         assert status == GoalStatus.STATUS_ABORTED
         assert result.partial and result.cancelled
+        assert result.plan.message.endswith('; stopped: the node is shutting down')
+
+
+def test_destroy_node_stops_waiting_when_told_to_give_up():
+    """
+    ``give_up()`` (``main``: a second signal) ends destroy_node's wait for a running goal.
+
+    The goal is still held when destroy_node returns: the action's executor is
+    stopped, its server left for the process exit, and the goal ends later.
+    """
+    hurry = threading.Event()
+    with _destroying_during_a_goal(hurry.is_set) as (harness, node, gate, destroyer, errors,
+                                                     ended):
+        assert destroyer.is_alive()
+        hurry.set()
+        harness.spin_until(lambda: not destroyer.is_alive(), 'destroy_node to give up')
+        assert not errors, errors
+        assert node._action_stop.is_set() and not ended and node._goals_running == 1
+        gate.release()
+        harness.spin_until(lambda: node._goals_running == 0, 'the goal to end')
+        ((result, _),) = ended
         assert result.plan.message.endswith('; stopped: the node is shutting down')
 
 
@@ -516,10 +551,11 @@ def test_a_signal_during_a_goal_exits_0(tmp_path, sig):
             with rh.executor_with(ctx, client) as executor:
                 rh.spin_until(executor, action.server_is_ready, what='the action server')
                 feedback = []
-                future = action.send_goal_async(
+                action.send_goal_async(
                     make_goal(**HUGE), feedback_callback=lambda m: feedback.append(m.feedback))
-                rh.spin_until(executor, future.done, what='the goal to be accepted')
-                assert future.result().accepted
+                # Its feedback shows the goal runs, and arrives even where the goal's response
+                # does not: rmw_fastrtps drops a response to a client whose reader it has not
+                # matched yet (ros2/rmw_fastrtps#842; 1 goal in 40 under coverage here).
                 rh.spin_until(executor, lambda: feedback, what='feedback')
                 assert process.poll() is None
                 process.send_signal(sig)

@@ -74,10 +74,12 @@ Errors never leave a callback: library errors become their status code with
 the library's message (``fixels:`` in front of a degenerate-fixture message
 that names no field); anything unexpected becomes STATUS_INTERNAL_ERROR and
 its traceback is logged the first time it occurs.  SIGINT and SIGTERM stop
-the node cleanly with exit code 0: rclpy's signal handlers shut the context
-down, the executor raises ``ExternalShutdownException`` (or the spin loop,
-which re-checks the context every :data:`SHUTDOWN_POLL` seconds, ends), the
-node is destroyed and ``main`` returns 0.
+the node cleanly with exit code 0: ``main`` installs
+:class:`~seating_planner.ros.stop_signals.StopSignals` instead of rclpy's
+handlers, its spin loop ends within :data:`SHUTDOWN_POLL` seconds of the
+signal, the node is destroyed on a live context (a running goal ends ABORTED
+after its batch; a second signal stops the wait), then the context is shut
+down and ``main`` returns 0.
 """
 
 import threading
@@ -98,12 +100,14 @@ from rclpy.executors import (
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from seating_planner.errors import InvalidInputError, SeatingPlannerError
 from seating_planner.input.scenario import check_magnitude
 from seating_planner.planner import Planner
 from seating_planner.ros.params import (
     descriptor, goal_config, NODE_NAME, NodeConfig, PARAMETER_NAMES, PARAMETERS)
+from seating_planner.ros.stop_signals import StopSignals
 from seating_planner_interfaces.action import PlanVerifiedPushes
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
@@ -118,7 +122,8 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: Longest wait of the executor before it re-checks the context [s] (bounds the exit delay).
+#: Longest wait of the executor before it re-checks for a stop request and the context [s]
+#: (bounds the exit delay).
 SHUTDOWN_POLL = 0.25
 
 #: How many distinct unexpected errors are remembered (to log each traceback once).
@@ -130,7 +135,7 @@ MAX_REMEMBERED_ERRORS = 100
 EXECUTOR_THREADS = 4
 
 #: Longest wait of :meth:`SeatingPlannerNode.destroy_node` for the goals to end [s] (a goal
-#: stops after its current batch of rollouts; a second SIGINT also ends the wait).
+#: stops after its current batch of rollouts; a second SIGINT or SIGTERM also ends the wait).
 GOAL_STOP_TIMEOUT = 30.0
 
 
@@ -223,7 +228,7 @@ class SeatingPlannerNode(Node):
             name='plan_verified', daemon=True)
         self._action_thread.start()
 
-    def destroy_node(self) -> None:
+    def destroy_node(self, give_up: Callable[[], bool] = lambda: False) -> None:
         """
         End the goals, then stop the action's executor and destroy both nodes (once).
 
@@ -231,9 +236,12 @@ class SeatingPlannerNode(Node):
         rollouts and ends ABORTED.  The wait comes before the executor's
         shutdown: a goal still running then would finish on a destroyed executor
         (rclpy reports "exception was never retrieved").  It ends after
-        :data:`GOAL_STOP_TIMEOUT`, on a second SIGINT, or when the action's
-        executor has stopped (the context is gone) with no goal running; a goal
-        left open then keeps its server, which the process exit removes.
+        :data:`GOAL_STOP_TIMEOUT`, when ``give_up()`` returns True (polled every
+        :data:`SHUTDOWN_POLL` seconds; ``main``: a second signal), on
+        KeyboardInterrupt (a second Ctrl-C where rclpy's handlers are installed),
+        or when the action's executor has stopped (the context is gone) with no
+        goal running; a goal left open then keeps its server, which the process
+        exit removes.
         """
         if self._destroyed:
             return
@@ -242,13 +250,17 @@ class SeatingPlannerNode(Node):
         try:
             with self._goals_done:
                 self._stopping.set()
+                if self._goals_running:
+                    self.get_logger().info(
+                        'shutting down: the running plan_verified goal stops after its '
+                        'current batch of rollouts')
                 while self._goals_open and (self._goals_running
                                             or self._action_thread.is_alive()):
                     left = deadline - time.monotonic()
-                    if left <= 0:
+                    if left <= 0 or give_up():
                         break
                     self._goals_done.wait(min(left, SHUTDOWN_POLL))
-        except KeyboardInterrupt:  # a second Ctrl-C: stop waiting
+        except KeyboardInterrupt:  # a second Ctrl-C under rclpy's handlers: stop waiting
             pass
         self._action_stop.set()
         self._action_thread.join()
@@ -618,15 +630,14 @@ class SeatingPlannerNode(Node):
 
 def spin(executor, context, stop: Callable[[], bool] = lambda: False) -> None:
     """
-    Spin until ``context`` is shut down (by SIGINT/SIGTERM through rclpy's handlers) or ``stop()``.
+    Spin until ``stop()`` (``main``: a SIGINT or SIGTERM) or ``context`` is shut down.
 
     ``spin_once`` with a timeout rather than ``Executor.spin()``: the loop
-    re-checks the context at least every :data:`SHUTDOWN_POLL` seconds, so the
-    node exits even when the wake-up of rclpy's signal handler reaches the
-    executor before the context is shut down (seen here: an idle node hanging
-    in ``rcl_wait`` after SIGTERM, about one run in ten).  An rclpy error
-    raised because the context went away during an iteration ends the loop
-    too; with the context still valid it is re-raised.
+    re-checks both at least every :data:`SHUTDOWN_POLL` seconds.  Nothing
+    wakes the executor on a signal: Python runs the handler in the main
+    thread once ``rcl_wait`` returns, at the latest after that timeout.  An
+    rclpy error raised because the context went away during an iteration
+    ends the loop too; with the context still valid it is re-raised.
     """
     while context.ok() and not stop():
         try:
@@ -640,29 +651,36 @@ def spin(executor, context, stop: Callable[[], bool] = lambda: False) -> None:
 
 
 def main(args=None) -> int:
-    """Run the node until SIGINT or SIGTERM; return the exit code (0, or 2 on bad parameters)."""
-    rclpy.init(args=args)
+    """
+    Run the node until SIGINT or SIGTERM; return the exit code (0, or 2 on bad parameters).
+
+    The signals are :class:`StopSignals`', not rclpy's (see
+    :mod:`seating_planner.ros.stop_signals`): the node is destroyed, and only
+    then is the context shut down, all in this thread.
+    """
     node = None
-    executor = SingleThreadedExecutor()
     code = 0
-    try:
-        node = SeatingPlannerNode()
-        executor.add_node(node)
-        node.get_logger().info(
-            f'ready: service {node.resolve_service_name("~/plan")}, action '
-            f'{node.resolve_service_name("~/plan_verified")}, '
-            f'fixture_frame {node.config.fixture_frame!r}')
-        spin(executor, node.context)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (SeatingPlannerError, ParameterException) as exc:
-        get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
-        code = 2
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with StopSignals() as signals:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        executor = SingleThreadedExecutor()
+        try:
+            node = SeatingPlannerNode()
+            executor.add_node(node)
+            node.get_logger().info(
+                f'ready: service {node.resolve_service_name("~/plan")}, action '
+                f'{node.resolve_service_name("~/plan_verified")}, '
+                f'fixture_frame {node.config.fixture_frame!r}')
+            spin(executor, node.context, signals.stop_requested)
+        except ExternalShutdownException:  # another part of the process shut the context down
+            pass
+        except (SeatingPlannerError, ParameterException) as exc:
+            get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
+            code = 2
+        finally:
+            executor.shutdown()
+            if node is not None:
+                node.destroy_node(give_up=signals.hurried)
+            rclpy.try_shutdown()
     return code
 
 
