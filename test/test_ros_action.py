@@ -521,7 +521,9 @@ def test_destroy_node_stops_waiting_when_told_to_give_up():
     ``give_up()`` (``main``: a second signal) ends destroy_node's wait for a running goal.
 
     The goal is still held when destroy_node returns: the action's executor is
-    stopped, its server left for the process exit, and the goal ends later.
+    stopped, and its server is left until a second call, after the goal has
+    ended, destroys it (a server left in the domain would answer the next
+    test's client in place of that test's node).
     """
     hurry = threading.Event()
     with _destroying_during_a_goal(hurry.is_set) as (harness, node, gate, destroyer, errors,
@@ -535,6 +537,10 @@ def test_destroy_node_stops_waiting_when_told_to_give_up():
         harness.spin_until(lambda: node._goals_running == 0, 'the goal to end')
         ((result, _),) = ended
         assert result.plan.message.endswith('; stopped: the node is shutting down')
+        assert not node._destroyed
+        node.destroy_node()
+        assert node._destroyed
+        harness.spin_until(lambda: not harness.action.server_is_ready(), 'the server to go')
 
 
 # -------------------------------------------------------------------------- process

@@ -230,7 +230,7 @@ class SeatingPlannerNode(Node):
 
     def destroy_node(self, give_up: Callable[[], bool] = lambda: False) -> None:
         """
-        End the goals, then stop the action's executor and destroy both nodes (once).
+        End the goals, then stop the action's executor and destroy both nodes.
 
         New goals are refused; a running goal stops after its current batch of
         rollouts and ends ABORTED.  The wait comes before the executor's
@@ -240,12 +240,12 @@ class SeatingPlannerNode(Node):
         :data:`SHUTDOWN_POLL` seconds; ``main``: a second signal), on
         KeyboardInterrupt (a second Ctrl-C where rclpy's handlers are installed),
         or when the action's executor has stopped (the context is gone) with no
-        goal running; a goal left open then keeps its server, which the process
-        exit removes.
+        goal running.  A goal left open then keeps its server, which the process
+        exit removes, or a later call once the goal has ended; a call after the
+        nodes are destroyed does nothing.
         """
         if self._destroyed:
             return
-        self._destroyed = True
         deadline = time.monotonic() + GOAL_STOP_TIMEOUT
         try:
             with self._goals_done:
@@ -268,10 +268,11 @@ class SeatingPlannerNode(Node):
             open_goals = self._goals_open
         if open_goals:
             self.get_logger().warning(
-                f'{open_goals} plan_verified goal(s) still open at shutdown (running after '
-                f'{GOAL_STOP_TIMEOUT:g} s, or accepted and never started): the action server '
-                'is left to the process exit')
+                f'{open_goals} plan_verified goal(s) still open at shutdown (running when the '
+                'wait ended, or accepted and never started): the action server is left to the '
+                'process exit, or to destroy_node once they have ended')
             return
+        self._destroyed = True
         self._action_executor.shutdown()
         self._action_server.destroy()
         self._action_node.destroy_node()
