@@ -28,7 +28,7 @@ import ros_helpers as rh
 from seating_planner.errors import InvalidInputError
 from seating_planner.execution.tip import TipConfig
 from seating_planner.planner import Planner
-from seating_planner.ros.node import SeatingPlannerNode, spin
+from seating_planner.ros.node import GOAL_STOP_TIMEOUT, SeatingPlannerNode, spin
 from seating_planner.ros.params import DEFAULTS, goal_config, NodeConfig
 from seating_planner.scenario import (
     ExecutionConfig, load_scenario, MAX_ROLLOUTS, VerifyConfig)
@@ -530,7 +530,9 @@ def test_destroy_node_stops_waiting_when_told_to_give_up():
                                                      ended):
         assert destroyer.is_alive()
         hurry.set()
-        harness.spin_until(lambda: not destroyer.is_alive(), 'destroy_node to give up')
+        # Well before destroy_node's own limit (GOAL_STOP_TIMEOUT), which also ends the wait.
+        rh.spin_until(harness.executor, lambda: not destroyer.is_alive(),
+                      deadline=GOAL_STOP_TIMEOUT / 3, what='destroy_node to give up')
         assert not errors, errors
         assert node._action_stop.is_set() and not ended and node._goals_running == 1
         gate.release()
