@@ -2,12 +2,12 @@
 SIGINT and SIGTERM as stop requests, handled in the main thread (doc/ros_interface.md).
 
 The node process installs these handlers instead of rclpy's
-(``rclpy.init(signal_handler_options=SignalHandlerOptions.NO)``): rclpy's
-trigger every executor's guard condition from a thread of their own while
-SIGINT also raises KeyboardInterrupt in the main thread, which then destroys
-those guard conditions; when that thread was late (two busy cores), the node
-died of SIGSEGV in ``rcl_trigger_guard_condition``.  Here a signal is only
-recorded, and the spin loop polls for it; nothing runs in another thread.
+(``rclpy.init(signal_handler_options=SignalHandlerOptions.NO)``).  rclpy's
+handlers trigger every executor's guard condition from a thread of their own,
+while SIGINT also raises KeyboardInterrupt in the main thread, which then
+shuts those executors down; when that thread ran late (two busy cores), the
+node died of SIGSEGV in ``rcl_trigger_guard_condition``.  Here a signal is
+only recorded, and the spin loop polls for it: nothing runs in another thread.
 """
 
 import signal
