@@ -73,8 +73,8 @@ def serve_trigger(params_file: Path, scenario: Optional[Path]) -> int:
     from rclpy.signals import SignalHandlerOptions
     from seating_planner.planner import Planner
     from seating_planner.ros.node import spin
-    from seating_planner.ros.stop_signals import StopSignals
     from seating_planner.ros.params import DEFAULTS, NodeConfig
+    from seating_planner.ros.stop_signals import StopSignals
     if scenario is not None:
         use_scenario(scenario, params_file.parent)
     config = NodeConfig.from_values({**DEFAULTS, **rh.yaml_parameters(params_file)})

@@ -451,7 +451,7 @@ def _destroying_during_a_goal(give_up=lambda: False):
         ctx = stack.enter_context(rh.ros_context(DOMAIN))
         node = SeatingPlannerNode(context=ctx, start_parameter_services=False,
                                   parameter_overrides=rh.node_overrides())
-        stack.callback(node.destroy_node)     # on failure (a second call does nothing)
+        stack.callback(node.destroy_node)     # on failure (a call after a full one: nothing)
         ended = []
         execute = node._execute_counted
 
@@ -488,6 +488,7 @@ def _destroying_during_a_goal(give_up=lambda: False):
         destroyer = threading.Thread(target=destroy, daemon=True)
         destroyer.start()
         stack.callback(destroyer.join, rh.DEADLINE)
+        stack.callback(gate.release)  # first, on failure: destroy_node waits for the held goal
         harness.spin_until(node._stopping.is_set, 'destroy_node to begin')
         yield harness, node, gate, destroyer, errors, ended
 

@@ -11,6 +11,7 @@ so that staleness never depends on how fast the test runs.
 from contextlib import ExitStack
 import dataclasses
 import math
+import signal
 import threading
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -23,14 +24,17 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from rclpy.signals import get_current_signal_handlers_options, SignalHandlerOptions
 from rclpy.time import Duration
 import ros_helpers as rh
 from seating_planner.dynamics.model import Fixel, Part, problem_from_fixels
 from seating_planner.errors import NoPushRegionError, SolverError
 from seating_planner.geometry import Boundary
 from seating_planner.planner import Planner
+from seating_planner.ros import node as node_module
 from seating_planner.ros.node import SeatingPlannerNode, spin
 from seating_planner.ros.params import DEFAULTS, PARAMETER_NAMES, PARAMETERS
+from seating_planner.ros.stop_signals import StopSignals
 from seating_planner.scenario import load_scenario
 from seating_planner_interfaces.msg import FixelArray, SeatingPlan
 from seating_planner_interfaces.srv import PlanSeating
@@ -651,3 +655,40 @@ def test_spin_returns_when_the_context_is_shut_down():
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def test_main_runs_on_its_own_handlers_and_exits_0_on_sigint(monkeypatch):
+    """
+    The node's main installs no rclpy signal handlers: SIGINT only asks its loop to stop.
+
+    ``main`` runs in this process, in this module's ROS domain, with its spin
+    loop (the main thread's; the action's thread spins as ever) replaced by
+    one that checks which handlers are in force and signals itself.
+
+    With rclpy's (the default of ``rclpy.init``), SIGINT raised
+    KeyboardInterrupt in the main thread while rclpy's own thread triggered
+    the executors' guard conditions, which that KeyboardInterrupt then had
+    destroyed: SIGSEGV in ``rcl_trigger_guard_condition``.
+    """
+    seen = {}
+    spin = node_module.spin
+
+    def one_signal(executor, context, stop):
+        if threading.current_thread() is not threading.main_thread():
+            return spin(executor, context, stop)  # the action's thread
+        seen['rclpy handlers'] = get_current_signal_handlers_options()
+        seen['ours'] = signal.getsignal(signal.SIGINT)
+        seen['before'] = stop()
+        signal.raise_signal(signal.SIGINT)
+        seen['after'] = stop()
+        seen['context up'] = context.ok()
+    monkeypatch.setattr(node_module, 'spin', one_signal)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(DOMAIN))
+    previous = signal.getsignal(signal.SIGINT)
+    code = node_module.main(['seating_planner_node', '--ros-args', '--params-file',
+                             str(rh.PARAMS_FILE)])
+    assert code == 0
+    assert seen['rclpy handlers'] == SignalHandlerOptions.NO
+    assert getattr(seen['ours'], '__self__', None).__class__ is StopSignals
+    assert not seen['before'] and seen['after'] and seen['context up']
+    assert signal.getsignal(signal.SIGINT) is previous

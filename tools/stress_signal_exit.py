@@ -35,6 +35,7 @@ import time
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'test'))
 
+import domain_coordinator  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 import ros_helpers as rh  # noqa: E402
@@ -47,7 +48,8 @@ def one_run(domain: int, sig: int, delay: float, log_dir: Path, coverage: bool,
     """
     Return ``(exit code, seconds from the signal to the exit, stderr)`` of one run.
 
-    The code is a message instead when the goal never ran (no signal sent).
+    The code is a message instead when the goal never ran (no signal sent:
+    starts with "timed out") or the node did not exit (killed).
     """
     env = rh.domain_env(domain)
     if pythonpath:
@@ -79,7 +81,10 @@ def one_run(domain: int, sig: int, delay: float, log_dir: Path, coverage: bool,
                 rh.spin_until_time(executor, time.perf_counter() + delay)
                 sent = time.monotonic()
                 process.send_signal(sig)
-                code = process.wait(timeout=rh.DEADLINE)
+                try:
+                    code = process.wait(timeout=rh.DEADLINE)
+                except subprocess.TimeoutExpired:
+                    code = f'no exit in {rh.DEADLINE:g} s (killed)'
                 took = time.monotonic() - sent
     finally:
         rh.kill(process)
@@ -120,13 +125,20 @@ def run_all(args) -> int:
     for run in range(args.runs):
         delay = draws.uniform(0.0, 1.5)
         with tempfile.TemporaryDirectory() as tmp:
-            code, took, stderr = one_run(rh.isolate_domain(), sig, delay, Path(tmp), args.coverage,
-                                         args.pythonpath)
+            with domain_coordinator.domain_id() as domain:  # one per run, given back
+                code, took, stderr = one_run(domain, sig, delay, Path(tmp), args.coverage,
+                                             args.pythonpath)
         clean = code == 0 and all(line.startswith('[INFO]') for line in stderr.splitlines())
-        codes['clean' if clean else f'code {code}' if code != 0 else 'code 0, warnings'] += 1
+        if clean:
+            key = 'clean'
+        elif isinstance(code, str):
+            key = 'not run' if code.startswith('timed out') else code
+        else:
+            key = f'code {code}' if code else 'code 0, warnings'
+        codes[key] += 1
         if clean:
             times.append(took)
-        elif isinstance(code, str):
+        elif key == 'not run':
             warnings = [line for line in stderr.splitlines() if not line.startswith('[INFO]')]
             print(f'run {run}: not run, {code}; node: {warnings[:2]}')
         else:
@@ -136,7 +148,7 @@ def run_all(args) -> int:
     if times:
         print(f'clean exits {statistics.median(times):.2f} s median, {max(times):.2f} s max '
               'after the signal')
-    return 0 if all(key == 'clean' or key.startswith('timed out') for key in codes) else 1
+    return 0 if set(codes) <= {'clean', 'not run'} else 1
 
 
 if __name__ == '__main__':

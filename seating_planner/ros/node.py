@@ -77,9 +77,9 @@ its traceback is logged the first time it occurs.  SIGINT and SIGTERM stop
 the node cleanly with exit code 0: ``main`` installs
 :class:`~seating_planner.ros.stop_signals.StopSignals` instead of rclpy's
 handlers, its spin loop ends within :data:`SHUTDOWN_POLL` seconds of the
-signal, the node is destroyed on a live context (a running goal ends ABORTED
-after its batch; a second signal stops the wait), then the context is shut
-down and ``main`` returns 0.
+signal (after a callback already running), the node is destroyed on a live
+context (a running goal ends ABORTED after its batch), then the context is
+shut down and ``main`` returns 0.
 """
 
 import threading
@@ -212,6 +212,7 @@ class SeatingPlannerNode(Node):
         self._goals_running = 0
         self._goals_done = threading.Condition()
         self._destroyed = False
+        self._destroy_lock = threading.Lock()
         self._action_node = Node(f'{self.get_name()}_verify', namespace=self.get_namespace(),
                                  context=self.context, use_global_arguments=False,
                                  start_parameter_services=False)
@@ -238,14 +239,17 @@ class SeatingPlannerNode(Node):
         (rclpy reports "exception was never retrieved").  It ends after
         :data:`GOAL_STOP_TIMEOUT`, when ``give_up()`` returns True (polled every
         :data:`SHUTDOWN_POLL` seconds; ``main``: a second signal), on
-        KeyboardInterrupt (a second Ctrl-C where rclpy's handlers are installed),
+        KeyboardInterrupt (a second Ctrl-C where Python's default handler is in force),
         or when the action's executor has stopped (the context is gone) with no
         goal running.  A goal left open then keeps its server, which the process
         exit removes, or a later call once the goal has ended; a call after the
-        nodes are destroyed does nothing.
+        nodes are destroyed does nothing, and concurrent calls run one at a time.
         """
-        if self._destroyed:
-            return
+        with self._destroy_lock:
+            if not self._destroyed:
+                self._destroy(give_up)
+
+    def _destroy(self, give_up: Callable[[], bool]) -> None:
         deadline = time.monotonic() + GOAL_STOP_TIMEOUT
         try:
             with self._goals_done:
@@ -260,7 +264,7 @@ class SeatingPlannerNode(Node):
                     if left <= 0 or give_up():
                         break
                     self._goals_done.wait(min(left, SHUTDOWN_POLL))
-        except KeyboardInterrupt:  # a second Ctrl-C under rclpy's handlers: stop waiting
+        except KeyboardInterrupt:  # a second Ctrl-C under Python's handler: stop waiting
             pass
         self._action_stop.set()
         self._action_thread.join()
@@ -655,9 +659,13 @@ def main(args=None) -> int:
     """
     Run the node until SIGINT or SIGTERM; return the exit code (0, or 2 on bad parameters).
 
-    The signals are :class:`StopSignals`', not rclpy's (see
+    The signals are handled by :class:`StopSignals`, not by rclpy (see
     :mod:`seating_planner.ros.stop_signals`): the node is destroyed, and only
-    then is the context shut down, all in this thread.
+    then is the context shut down, all in this thread, which must be the main
+    thread (Python's rule for signal handlers).  A second signal ends the wait
+    for a running goal, but the process still exits after that goal's batch
+    (Python joins the action executor's threads).  A signal while ``rcl_init``
+    hangs is recorded, not acted upon.
     """
     node = None
     code = 0

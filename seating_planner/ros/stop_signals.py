@@ -25,9 +25,13 @@ class StopSignals:
     hurry (:meth:`hurried`: stop waiting for running work).  The handler only
     appends to :attr:`received` (one C call: no lock a nested handler could
     wait for) and never raises, so no exception lands at an arbitrary point of
-    the main thread.  Leaving the block restores the handlers found on entry.
-    Python runs signal handlers in the main thread only, so entering the block
-    elsewhere raises ValueError (from :func:`signal.signal`).
+    the main thread.  Python calls the handler once for signals that arrive
+    before it runs (while the main thread waits in C, up to the spin loop's
+    poll): they count as one.  Leaving the block restores the handlers found
+    on entry; one installed outside Python (:func:`signal.getsignal` gives
+    None) comes back as the default.  Python runs signal handlers in the main
+    thread only, so entering the block elsewhere raises ValueError (from
+    :func:`signal.signal`).
     """
 
     def __init__(self) -> None:
