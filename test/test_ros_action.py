@@ -55,6 +55,28 @@ def make_goal(**fields) -> PlanVerifiedPushes.Goal:
     return goal
 
 
+@contextmanager
+def a_goal_running(domain: int, client_name: str):
+    """
+    Send a :data:`HUGE` goal to the node in ``domain``; yield the client's executor once it runs.
+
+    The goal runs once its first feedback is in; that feedback arrives even
+    where the goal's response does not: rmw_fastrtps drops a response to a
+    client whose reader it has not matched yet (ros2/rmw_fastrtps#842; 4 goals
+    in about 290 in tools/stress_signal_exit.py runs).  A node that does not
+    answer fails ``rh.spin_until`` (AssertionError).
+    """
+    with rh.ros_context(domain) as ctx:
+        client = rclpy.create_node(client_name, context=ctx, start_parameter_services=False)
+        action = ActionClient(client, PlanVerifiedPushes, ACTION)
+        with rh.executor_with(ctx, client) as executor:
+            rh.spin_until(executor, action.server_is_ready, what='the action server')
+            feedback = []
+            action.send_goal_async(make_goal(**HUGE), feedback_callback=feedback.append)
+            rh.spin_until(executor, lambda: feedback, what='feedback')
+            yield executor
+
+
 class Gate:
     """Hold the node's verification after its ``after``-th progress report until released."""
 
@@ -553,22 +575,10 @@ def test_a_signal_during_a_goal_exits_0(tmp_path, sig):
     """The node process stops cleanly (code 0, nothing on stderr) on a signal during a goal."""
     process = rh.start_node(rh.PARAMS_FILE, DOMAIN, log_dir=tmp_path)
     try:
-        with rh.ros_context(DOMAIN) as ctx:
-            client = rclpy.create_node('action_process_client', context=ctx,
-                                       start_parameter_services=False)
-            action = ActionClient(client, PlanVerifiedPushes, ACTION)
-            with rh.executor_with(ctx, client) as executor:
-                rh.spin_until(executor, action.server_is_ready, what='the action server')
-                feedback = []
-                action.send_goal_async(
-                    make_goal(**HUGE), feedback_callback=lambda m: feedback.append(m.feedback))
-                # Its feedback shows the goal runs, and arrives even where the goal's response
-                # does not: rmw_fastrtps drops a response to a client whose reader it has not
-                # matched yet (ros2/rmw_fastrtps#842; 1 goal in 40 under coverage here).
-                rh.spin_until(executor, lambda: feedback, what='feedback')
-                assert process.poll() is None
-                process.send_signal(sig)
-                assert process.wait(timeout=rh.DEADLINE) == 0
+        with a_goal_running(DOMAIN, 'action_process_client'):
+            assert process.poll() is None
+            process.send_signal(sig)
+            assert process.wait(timeout=rh.DEADLINE) == 0
         stderr = (tmp_path / 'node.err').read_text(errors='replace')
         assert 'Traceback' not in stderr and 'never retrieved' not in stderr, stderr
         assert 'WARN' not in stderr and 'ERROR' not in stderr, stderr

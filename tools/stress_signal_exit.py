@@ -20,6 +20,7 @@ another checkout's code (a baseline): the node runs there, with that
 
 import argparse
 from collections import Counter
+from contextlib import ExitStack
 import datetime
 import os
 from pathlib import Path
@@ -36,11 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'test'))
 
 import domain_coordinator  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.action import ActionClient  # noqa: E402
 import ros_helpers as rh  # noqa: E402
-from seating_planner_interfaces.action import PlanVerifiedPushes  # noqa: E402
-from test_ros_action import ACTION, HUGE, make_goal  # noqa: E402
+from test_ros_action import a_goal_running  # noqa: E402
 
 
 def one_run(domain: int, sig: int, delay: float, log_dir: Path, coverage: bool,
@@ -64,28 +62,20 @@ def one_run(domain: int, sig: int, delay: float, log_dir: Path, coverage: bool,
                                    env=env,
                                    stdout=subprocess.DEVNULL, stderr=err)
     try:
-        with rh.ros_context(domain) as ctx:
-            client = rclpy.create_node('stress_client', context=ctx,
-                                       start_parameter_services=False)
-            action = ActionClient(client, PlanVerifiedPushes, ACTION)
-            with rh.executor_with(ctx, client) as executor:
-                try:
-                    rh.spin_until(executor, action.server_is_ready, what='the action server')
-                    feedback = []
-                    # Not the goal's response, which rmw_fastrtps may drop (test_ros_action).
-                    action.send_goal_async(make_goal(**HUGE), feedback_callback=feedback.append)
-                    rh.spin_until(executor, lambda: feedback, what='feedback')
-                except AssertionError as exc:  # no signal sent: not a run
-                    rh.kill(process)
-                    return str(exc), 0.0, (log_dir / 'node.err').read_text(errors='replace')
-                rh.spin_until_time(executor, time.perf_counter() + delay)
-                sent = time.monotonic()
-                process.send_signal(sig)
-                try:
-                    code = process.wait(timeout=rh.DEADLINE)
-                except subprocess.TimeoutExpired:
-                    code = f'no exit in {rh.DEADLINE:g} s (killed)'
-                took = time.monotonic() - sent
+        with ExitStack() as stack:
+            try:
+                executor = stack.enter_context(a_goal_running(domain, 'stress_client'))
+            except AssertionError as exc:  # no signal sent: not a run
+                rh.kill(process)
+                return str(exc), 0.0, (log_dir / 'node.err').read_text(errors='replace')
+            rh.spin_until_time(executor, time.perf_counter() + delay)
+            sent = time.monotonic()
+            process.send_signal(sig)
+            try:
+                code = process.wait(timeout=rh.DEADLINE)
+            except subprocess.TimeoutExpired:
+                code = f'no exit in {rh.DEADLINE:g} s (killed)'
+            took = time.monotonic() - sent
     finally:
         rh.kill(process)
     return code, took, (log_dir / 'node.err').read_text(errors='replace')
